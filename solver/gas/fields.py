@@ -1,0 +1,194 @@
+"""Gas-phase Taichi fields and the grid geometry they live on.
+
+All gas fields are f64: pressure, density and the velocities that make up mass fluxes
+must be f64 for the mass ledger to close to 1e-9 (an f32 velocity alone would round the
+flux at 1e-7). Gas fields are per cell, not per parcel, so this costs little memory
+(about 0.4 kB per cell with the pressure solver's work arrays).
+
+Coupling inputs written by the solids model each step (cell centred):
+* ``eps_g``: gas volume fraction (``eps_g_prev``: the one of the previous step),
+* ``k_drag``: sum over parcels of the linearised drag coefficient per unit volume,
+  ``sum W m_p D_p S(x_p) / V`` in kg m^-3 s^-1 (the gas sees ``-k_drag (u_g - u_s)``),
+* ``k_drag_us``: the same weighted by the parcel velocity (a vector), so that
+  ``k_drag_us / k_drag`` is the drag-weighted solids velocity.
+"""
+
+import numpy as np
+import taichi as ti
+
+from ..grid import GridGeometry, INTERIOR, WALL, INLET, OUTLET  # noqa: F401
+
+f64 = ti.f64
+
+
+@ti.data_oriented
+class GasFields:
+    """Allocates and owns every gas field of a scene; uploads the geometry once."""
+
+    def __init__(self, scene, geometry: GridGeometry):
+        g = scene.grid
+        self.scene = scene
+        self.geometry = geometry
+        self.shape = tuple(int(n) for n in g.shape)
+        self.h = tuple(float(x) for x in g.cell_size)
+        self.origin = tuple(float(x) for x in g.origin)
+        self.periodic = tuple(bool(p) for p in g.periodic)
+        self.cell_volume = float(g.cell_volume)
+        self.face_area = tuple(self.h[(a + 1) % 3] * self.h[(a + 2) % 3] for a in range(3))
+        self.gravity = tuple(float(x) for x in scene.physics.gravity)
+        self.mu = float(scene.gas.viscosity_Pa_s)
+        self.R_specific = float(scene.gas.specific_gas_constant)
+        self.T0 = float(scene.gas.temperature_K)
+        n = self.shape
+        fshape = [tuple(n[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
+
+        # cell fields
+        self.fluid = ti.field(ti.i8, shape=n)
+        self.p = ti.field(f64, shape=n)
+        self.rho = ti.field(f64, shape=n)
+        self.eps_g = ti.field(f64, shape=n)
+        self.eps_g_prev = ti.field(f64, shape=n)
+        self.k_drag = ti.field(f64, shape=n)
+        self.k_drag_us = ti.Vector.field(3, f64, shape=n)
+        # face fields, one per axis
+        self.u = [ti.field(f64, shape=fshape[a]) for a in range(3)]
+        self.u_star = [ti.field(f64, shape=fshape[a]) for a in range(3)]
+        self.d_coef = [ti.field(f64, shape=fshape[a]) for a in range(3)]   # eps_f / a_f
+        self.face_kind = [ti.field(ti.i8, shape=fshape[a]) for a in range(3)]
+        self.face_patch = [ti.field(ti.i32, shape=fshape[a]) for a in range(3)]
+
+        # boundary patch data: mass flux (inlets, kg m^-2 s^-1 into the vessel) and pressure (outlets)
+        npatch = max(1, len(geometry.patches))
+        self.n_patches = len(geometry.patches)
+        self.patch_mass_flux = ti.field(f64, shape=npatch)
+        self.patch_pressure = ti.field(f64, shape=npatch)
+        self.upload_geometry()
+
+    # ------------------------------------------------------------------ set-up
+    def upload_geometry(self):
+        geo = self.geometry
+        self.fluid.from_numpy(geo.fluid.astype(np.int8))
+        for a in range(3):
+            self.face_kind[a].from_numpy(geo.face_kind[a])
+            self.face_patch[a].from_numpy(geo.face_patch[a])
+        flux = np.zeros(max(1, self.n_patches))
+        pres = np.zeros(max(1, self.n_patches))
+        for i, p in enumerate(geo.patches):
+            if p.kind == INLET:
+                flux[i] = p.spec.mass_flow_kg_s / p.area_m2
+            else:
+                pres[i] = p.spec.pressure_Pa
+        self.patch_mass_flux.from_numpy(flux)
+        self.patch_pressure.from_numpy(pres)
+        self.eps_g.fill(1.0)
+        self.eps_g_prev.fill(1.0)
+
+    def set_inlet_mass_flow(self, name: str, mass_flow_kg_s: float):
+        """Change an inlet's mass flow during a run (schedules, flow switched on or off)."""
+        for i, p in enumerate(self.geometry.patches):
+            if p.name == name and p.kind == INLET:
+                self.patch_mass_flux[i] = mass_flow_kg_s / p.area_m2
+                return
+        raise KeyError(f"gas inlet {name!r} not found")
+
+    @property
+    def inflow_kg_s(self) -> float:
+        return float(sum(p.spec.mass_flow_kg_s for p in self.geometry.patches if p.kind == INLET))
+
+    def memory_bytes(self) -> int:
+        ncell = int(np.prod(self.shape))
+        # 6 f64 cell fields + vector(3) + i8 ; 3 axes x (3 f64 + i8 + i32) faces
+        return ncell * (6 * 8 + 24 + 1) + 3 * ncell * (3 * 8 + 1 + 4)
+
+    # ------------------------------------------------------------------ helpers for kernels
+    @ti.func
+    def wrap_cell(self, I):
+        """Cell index with periodic wrap; returns (index, inside)."""
+        J = I
+        inside = True
+        for b in ti.static(range(3)):
+            if ti.static(self.periodic[b]):
+                if J[b] < 0:
+                    J[b] += self.shape[b]
+                elif J[b] >= self.shape[b]:
+                    J[b] -= self.shape[b]
+            else:
+                if J[b] < 0 or J[b] >= self.shape[b]:
+                    inside = False
+        return J, inside
+
+    @ti.func
+    def is_fluid(self, I) -> ti.i32:
+        J, inside = self.wrap_cell(I)
+        r = 0
+        if inside:
+            r = ti.cast(self.fluid[J], ti.i32)
+        return r
+
+    @ti.func
+    def wrap_face(self, a: ti.template(), I):
+        """Face index of axis ``a`` with periodic wrap (faces 0 and n coincide); (index, inside)."""
+        J = I
+        inside = True
+        for b in ti.static(range(3)):
+            nb = self.shape[b] + (1 if b == a else 0)
+            if ti.static(self.periodic[b]):
+                period = self.shape[b]
+                if J[b] < 0:
+                    J[b] += period
+                elif J[b] >= nb:
+                    J[b] -= period
+            else:
+                if J[b] < 0 or J[b] >= nb:
+                    inside = False
+        return J, inside
+
+    @ti.kernel
+    def gas_mass(self) -> ti.f64:
+        m = 0.0
+        for I in ti.grouped(self.p):
+            if self.fluid[I]:
+                m += self.eps_g[I] * self.rho[I]
+        return m * self.cell_volume
+
+    @ti.kernel
+    def update_density_from_pressure(self):
+        """Ideal gas at the fixed temperature of a scene without heat: rho = p / (R_s T)."""
+        for I in ti.grouped(self.p):
+            if self.fluid[I]:
+                self.rho[I] = self.p[I] / (self.R_specific * self.T0)
+
+    def hydrostatic_profile(self, p_ref: float, z_ref: float, extra_weight_Pa_per_m=None) -> np.ndarray:
+        """Discrete hydrostatic pressure at cell-centre heights (gravity along z only).
+
+        ``p_ref`` holds at height ``z_ref``; between centres p_k - p_{k+1} = dz g (rho_k +
+        rho_{k+1}) / 2 with rho = p / (R_s T), solved exactly, so a gas at rest stays at rest
+        to round-off. ``extra_weight_Pa_per_m`` (length nz) adds a known weight per height,
+        e.g. a bed's.
+        """
+        nz, dz = self.shape[2], self.h[2]
+        g = -self.gravity[2]
+        zc = self.origin[2] + (np.arange(nz) + 0.5) * dz
+        c = dz * g / (2.0 * self.R_specific * self.T0)
+        extra = np.zeros(nz) if extra_weight_Pa_per_m is None else np.asarray(extra_weight_Pa_per_m, float)
+        # start from the cell nearest z_ref (half-step from a face when z_ref is on a face)
+        k0 = int(np.clip(np.floor((z_ref - self.origin[2]) / dz), 0, nz - 1))
+        p = np.zeros(nz)
+        dz0 = zc[k0] - z_ref
+        c0 = abs(dz0) * g / (2.0 * self.R_specific * self.T0)
+        if dz0 <= 0:   # centre below the reference: pressure higher
+            p[k0] = (p_ref * (1 + c0) + abs(dz0) * extra[k0]) / (1 - c0)
+        else:
+            p[k0] = (p_ref * (1 - c0) - abs(dz0) * extra[k0]) / (1 + c0)
+        for k in range(k0 - 1, -1, -1):
+            p[k] = (p[k + 1] * (1 + c) + dz * 0.5 * (extra[k] + extra[k + 1])) / (1 - c)
+        for k in range(k0 + 1, nz):
+            p[k] = (p[k - 1] * (1 - c) - dz * 0.5 * (extra[k] + extra[k - 1])) / (1 + c)
+        return p
+
+    def set_pressure_column(self, p_of_k: np.ndarray):
+        """Set p (and rho) from a vertical profile, the same in every column."""
+        nx, ny, nz = self.shape
+        p = np.broadcast_to(np.asarray(p_of_k, float)[None, None, :], (nx, ny, nz)).copy()
+        self.p.from_numpy(p)
+        self.update_density_from_pressure()

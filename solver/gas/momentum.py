@@ -1,0 +1,138 @@
+"""Gas momentum predictor on the faces, with the interphase drag implicit.
+
+For the normal velocity ``u`` on a face (Model A, Gidaspow's form of the gas equation)::
+
+    eps rho (u* - u^n)/dt = -eps rho (u.grad)u + mu eps lap(u) + eps rho g - eps dp^n/dx
+                            + K (U_s - u*)
+
+so ``u* = (eps rho u^n/dt + explicit + K U_s - eps dp^n/dx) / a_f`` with
+``a_f = eps rho/dt + K``; ``d_coef = eps / a_f`` is what the pressure correction needs
+(``u^{n+1} = u* - d_coef grad p'``). Dense beds with fine powders have K >> eps rho / dt;
+this form is stable for them at any dt (partial elimination).
+
+Convection is first-order upwind in the advective form, viscous stress is ``mu eps_f lap u``
+(the eps-gradient and transpose terms of the full stress are dropped: small against drag
+in beds, and zero in the verification flows), both explicit; walls are no-slip via a
+mirrored ghost value half a cell behind the wall. Face kinds: interior faces are solved;
+wall faces hold 0; inlet faces hold the interstitial inflow velocity G / (eps rho); outlet
+faces are solved with the half-cell gradient to the prescribed face pressure.
+"""
+
+import taichi as ti
+
+from ..grid import INTERIOR, WALL, INLET, OUTLET
+
+
+@ti.data_oriented
+class MomentumPredictor:
+    def __init__(self, fields):
+        self.f = fields
+
+    @ti.func
+    def face_value(self, a: ti.template(), I, b: ti.template(), step: ti.template(), wall_sign: ti.template()):
+        """u_a at the face one step along axis b; a no-slip ghost (wall_sign * u) where none."""
+        f = self.f
+        e = ti.Vector([0, 0, 0])
+        e[b] = step
+        J, inside = f.wrap_face(a, I + e)
+        val = wall_sign * f.u[a][I]
+        if ti.static(b == a):
+            if inside:
+                val = f.u[a][J]
+        else:
+            # tangential neighbour exists when both of its adjacent cells are gas
+            ea = ti.Vector([0, 0, 0])
+            ea[a] = 1
+            if f.is_fluid(I + e - ea) and f.is_fluid(I + e):
+                val = f.u[a][J]
+        return val
+
+    @ti.func
+    def transverse_velocity(self, a: ti.template(), b: ti.template(), I):
+        """u_b averaged to face I of axis a (four surrounding b-faces)."""
+        f = self.f
+        ea = ti.Vector([0, 0, 0])
+        ea[a] = 1
+        eb = ti.Vector([0, 0, 0])
+        eb[b] = 1
+        L = I - ea
+        s = 0.0
+        for c in ti.static(range(4)):
+            base = L + (ea if c >= 2 else ti.Vector([0, 0, 0])) + (eb if c % 2 == 1 else ti.Vector([0, 0, 0]))
+            J, inside = f.wrap_face(b, base)
+            if inside:
+                s += f.u[b][J]
+        return 0.25 * s
+
+    @ti.kernel
+    def predict(self, a: ti.template(), dt: ti.f64):
+        f = self.f
+        h = ti.static(f.h)
+        g_a = ti.static(f.gravity[a])
+        mu = ti.static(f.mu)
+        for I in ti.grouped(f.u[a]):
+            kind = f.face_kind[a][I]
+            ea = ti.Vector([0, 0, 0])
+            ea[a] = 1
+            if kind == INTERIOR:
+                L, _ = f.wrap_cell(I - ea)
+                R, _ = f.wrap_cell(I)
+                eps = 0.5 * (f.eps_g[L] + f.eps_g[R])
+                rho = 0.5 * (f.rho[L] + f.rho[R])
+                k = 0.5 * (f.k_drag[L] + f.k_drag[R])
+                kus = 0.5 * (f.k_drag_us[L][a] + f.k_drag_us[R][a])
+                u0 = f.u[a][I]
+                conv = 0.0
+                visc = 0.0
+                for b in ti.static(range(3)):
+                    up = self.face_value(a, I, b, 1, -1.0)
+                    dn = self.face_value(a, I, b, -1, -1.0)
+                    visc += (up - 2.0 * u0 + dn) / (h[b] * h[b])
+                    vel = u0
+                    if ti.static(b != a):
+                        vel = self.transverse_velocity(a, b, I)
+                        # zero-gradient ghost for convection next to walls
+                        up = self.face_value(a, I, b, 1, 1.0)
+                        dn = self.face_value(a, I, b, -1, 1.0)
+                    if vel > 0:
+                        conv += vel * (u0 - dn) / h[b]
+                    else:
+                        conv += vel * (up - u0) / h[b]
+                dpdx = (f.p[R] - f.p[L]) / h[a]
+                a_f = eps * rho / dt + k
+                rhs = eps * rho * u0 / dt - eps * rho * conv + mu * eps * visc + eps * rho * g_a - eps * dpdx + kus
+                f.u_star[a][I] = rhs / a_f
+                f.d_coef[a][I] = eps / a_f
+            elif kind == OUTLET:
+                # the gas cell owning the face; side +1 when the gas is on the low-index side
+                side = 1
+                if f.is_fluid(I) == 1:
+                    side = -1
+                C = I - ea if side == 1 else I
+                C, _ = f.wrap_cell(C)
+                pid = f.face_patch[a][I]
+                eps = f.eps_g[C]
+                rho = f.rho[C]
+                k = f.k_drag[C]
+                kus = f.k_drag_us[C][a]
+                dpdx = ti.cast(side, ti.f64) * (f.patch_pressure[pid] - f.p[C]) / (0.5 * h[a])
+                a_f = eps * rho / dt + k
+                f.u_star[a][I] = (eps * rho * f.u[a][I] / dt + eps * rho * g_a - eps * dpdx + kus) / a_f
+                f.d_coef[a][I] = eps / a_f
+            elif kind == INLET:
+                side = 1
+                if f.is_fluid(I) == 1:
+                    side = -1
+                C = I - ea if side == 1 else I
+                C, _ = f.wrap_cell(C)
+                pid = f.face_patch[a][I]
+                # mass flux G enters the vessel: velocity points against the outward side
+                f.u_star[a][I] = -ti.cast(side, ti.f64) * f.patch_mass_flux[pid] / (f.eps_g[C] * f.rho[C])
+                f.d_coef[a][I] = 0.0
+            else:
+                f.u_star[a][I] = 0.0
+                f.d_coef[a][I] = 0.0
+
+    def run(self, dt: float):
+        for a in range(3):
+            self.predict(a, dt)

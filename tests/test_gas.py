@@ -1,0 +1,138 @@
+"""Gas phase alone, before any parcel: analytic flows and the mass ledger."""
+import math
+
+import fluids.packed_bed
+import numpy as np
+import pytest
+
+from scenes import box_scene
+from solver.grid import build_geometry
+from solver.gas import GasFields, GasSolver
+from solver.scene import GasProperties, Physics
+
+
+def make_gas(scene, tol=1e-10, preconditioner="mg"):
+    geo = build_geometry(scene)
+    f = GasFields(scene, geo)
+    return f, GasSolver(f, tolerance=tol, preconditioner=preconditioner)
+
+
+def poiseuille_error(n):
+    """Plane channel of height H, periodic along x and z, driven by a body force."""
+    H, L, g = 0.01, 0.004, 0.5
+    sc = box_scene((L, H, L), (4, n, 2), periodic=(True, False, True), gravity=(g, 0.0, 0.0))
+    f, gs = make_gas(sc)
+    f.p.fill(101325.0)
+    f.update_density_from_pressure()
+    rho = float(f.rho.to_numpy()[0, 0, 0])
+    mu = sc.gas.viscosity_Pa_s
+    nu = mu / rho
+    dt = 0.4 * (H / n) ** 2 / nu / (1 + 2 * (H / n) ** 2 / (L / 4) ** 2)
+    steps = int(math.ceil(1.2 * H * H / nu / dt))   # transient decays as exp(-pi^2 nu t / H^2)
+    for _ in range(steps):
+        gs.step(dt)
+    u = f.u[0].to_numpy()[1, :, 0]
+    y = (np.arange(n) + 0.5) * H / n
+    exact = rho * g / (2 * mu) * y * (H - y)
+    return np.abs(u - exact).max() / exact.max()
+
+
+def test_poiseuille_profile():
+    errors = [poiseuille_error(n) for n in (6, 12, 24)]
+    assert errors[-1] < 2e-3
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(orders > 1.8), (errors, orders)
+
+
+@pytest.mark.parametrize("preconditioner", ["jacobi", "mg"])
+def test_porous_block_ergun(preconditioner):
+    """A fixed porous block (eps_g, beta prescribed) gives fluids' Ergun pressure drop within 1 %."""
+    d_p, eps, U = 1.0e-3, 0.4, 0.1
+    nz, lz = 40, 0.2
+    gas = GasProperties(temperature_K=293.15, viscosity_Pa_s=1.8e-5)
+    rho_in = 101325.0 / (gas.specific_gas_constant * 293.15)
+    area = 0.01 * 0.01
+    sc = box_scene((0.01, 0.01, lz), (2, 2, nz), periodic=(True, True, False), gravity=(0.0, 0.0, 0.0),
+                   inlet_kg_s=rho_in * U * area, outlet_Pa=101325.0, gas=gas)
+    f, gs = make_gas(sc, preconditioner=preconditioner)
+    f.set_pressure_column(f.hydrostatic_profile(101325.0, lz))
+    mu, rho = gas.viscosity_Pa_s, rho_in
+    # Gidaspow's dense (Ergun) coefficient at the interstitial slip U/eps, Model A
+    eps_s = 1 - eps
+    beta = 150 * eps_s ** 2 * mu / (eps * d_p ** 2) + 1.75 * rho * eps_s * (U / eps) / d_p
+    k0, k1 = 10, 30                                  # block cells
+    e = np.ones(f.shape)
+    e[:, :, k0:k1] = eps
+    k = np.zeros(f.shape)
+    k[:, :, k0:k1] = beta
+    f.eps_g.from_numpy(e)
+    f.eps_g_prev.from_numpy(e)
+    f.k_drag.from_numpy(k)
+    for _ in range(300):
+        led = gs.step(2e-3)
+    assert led.converged
+    p = f.p.to_numpy()[0, 0, :]
+    dz = lz / nz
+    length = (k1 - 1 - k0) * dz                       # between the first and last block cell centres
+    dp = p[k0] - p[k1 - 1]
+    rho_mean = float(f.rho.to_numpy()[0, 0, k0:k1].mean())
+    Us = rho_in * U / rho_mean
+    expected = fluids.packed_bed.Ergun(dp=d_p, voidage=eps, vs=Us, rho=rho_mean, mu=mu, L=length)
+    assert dp == pytest.approx(expected, rel=0.01)
+
+
+def test_hydrostatic_gas_at_rest():
+    """A tall closed box holds the ideal-gas barometric profile with spurious velocities < 1e-6 m/s."""
+    lz, nz = 20.0, 50
+    sc = box_scene((0.4, 0.4, lz), (2, 2, nz), gravity=(0.0, 0.0, -9.80665))
+    f, gs = make_gas(sc)
+    Rs, T, g = sc.gas.specific_gas_constant, sc.gas.temperature_K, 9.80665
+    zc = (np.arange(nz) + 0.5) * lz / nz
+    analytic = 101325.0 * np.exp(-g * zc / (Rs * T))        # barometric formula, not the discrete one
+    f.set_pressure_column(analytic)
+    for _ in range(200):
+        led = gs.step(1e-2)
+        assert led.converged
+    assert gs.max_velocity() < 1e-6
+    p = f.p.to_numpy()[0, 0, :]
+    assert np.allclose(p, analytic, rtol=1e-6)
+    # the weight of the column equals the pressure difference between bottom and top
+    assert p[0] - p[-1] == pytest.approx(np.trapezoid(analytic * g / (Rs * T), zc), rel=1e-4)
+
+
+def test_gas_mass_balance_open_box():
+    """|in - out - accumulation| / throughput per step stays below 1e-9 (tolerance 1e-10)."""
+    sc = box_scene((0.1, 0.1, 0.3), (5, 5, 15), inlet_kg_s=1.2e-3, outlet_Pa=101325.0)
+    f, gs = make_gas(sc, tol=1e-10)
+    f.set_pressure_column(f.hydrostatic_profile(101325.0, 0.3))
+    rng = np.random.default_rng(1)
+    worst = 0.0
+    for step in range(40):
+        # a changing volume fraction field, as moving solids would make
+        e_prev = f.eps_g.to_numpy()
+        e = np.clip(e_prev + 0.02 * rng.standard_normal(f.shape), 0.45, 1.0)
+        f.eps_g_prev.from_numpy(e_prev)
+        f.eps_g.from_numpy(e)
+        if step == 20:
+            f.set_inlet_mass_flow("bottom", 2.4e-3)       # a step in the inflow
+        led = gs.step(1e-3)
+        throughput = max(led.inflow_kg, abs(led.outflow_kg))
+        worst = max(worst, abs(led.imbalance_kg) / throughput)
+    assert worst < 1e-9
+    assert led.inflow_kg == pytest.approx(2.4e-3 * 1e-3, rel=1e-12)
+
+
+def test_gas_mass_balance_closed_box():
+    sc = box_scene((0.1, 0.1, 0.2), (4, 4, 8))
+    f, gs = make_gas(sc, tol=1e-10)
+    f.set_pressure_column(f.hydrostatic_profile(101325.0, 0.2))
+    rng = np.random.default_rng(2)
+    m0 = f.gas_mass()
+    for _ in range(30):
+        e_prev = f.eps_g.to_numpy()
+        e = np.clip(e_prev + 0.02 * rng.standard_normal(f.shape), 0.45, 1.0)
+        f.eps_g_prev.from_numpy(e_prev)
+        f.eps_g.from_numpy(e)
+        led = gs.step(1e-3)
+        assert abs(led.imbalance_kg) / m0 < 1e-9
+    assert f.gas_mass() == pytest.approx(m0, rel=1e-9)
