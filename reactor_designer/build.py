@@ -1,0 +1,236 @@
+"""Plant -> ``solver.scene.Scene``: the one bridge from the design layer into the solver.
+
+Conventions (what the solver sees):
+
+* z up from the vessel bottom (the first section starts at its own z, normally 0); the
+  vessel axis at x = y = 0; cylinders and cones centred on it; box sections centred on it
+  too (x in [-width/2, width/2], y in [-depth/2, depth/2]).
+* Grid: the vessel's bounding box at ``numerics.cell_size`` (per axis): shape =
+  ceil(extent / cell); in x and y the grid is centred on the axis (origin = -n h / 2), in z
+  it starts at the vessel bottom. A box vessel whose sides are whole numbers of cells is
+  covered exactly.
+* Gas inlets become fixed mass flows: ``superficial_velocity`` times the cross-section (the
+  vessel's at a whole bottom/top, else the port's) times the ideal-gas density at the inlet
+  temperature and pressure (declared ``pressure``, else the outlet pressure plus the initial
+  bed's weight per area for a bottom inlet, else the outlet pressure); ``velocity`` likewise
+  over the port area; ``normal_flow`` at 273.15 K and 101.325 kPa. A wall port with
+  ``count: n`` becomes n inlets ``name_1 .. name_n`` sharing the total flow.
+* Bottom patches: axis 2, side -1 at the vessel bottom; top: axis 2, side +1; wall ports:
+  the x or y normal nearest the azimuth, centred on the wall at height z.
+"""
+from __future__ import annotations
+
+import math
+
+from . import properties
+from .checks import bed_mass, bed_span, parcel_weight
+from .templates import PlantError, Problem, _display
+
+__all__ = ["build_scene", "gas_inlet_mass_flow", "inlet_pressure", "grid_of"]
+
+
+def _scene():
+    from solver import scene
+    return scene
+
+
+def grid_of(plant):
+    sc = _scene()
+    v = plant.vessel
+    hx, hy = v.half_extents_xy()
+    cs = plant.numerics.cell_size
+    ext = (2 * hx, 2 * hy, v.z_top - v.z_bottom)
+    shape = tuple(max(1, math.ceil(e / h * (1 - 1e-9))) for e, h in zip(ext, cs))
+    origin = (-shape[0] * cs[0] / 2, -shape[1] * cs[1] / 2, v.z_bottom)
+    return sc.Grid(origin=origin, cell_size=tuple(cs), shape=shape)
+
+
+def _shape(s, z0, z1):
+    sc = _scene()
+    if s.shape == "cylinder":
+        return sc.Cylinder(z_bottom=z0, z_top=z1, radius=s.diameter / 2)
+    if s.shape == "cone":
+        return sc.Cone(z_bottom=z0, z_top=z1, r_bottom=s.d_bottom / 2, r_top=s.d_top / 2)
+    return sc.Box(lower=(-s.width / 2, -s.depth / 2, z0), upper=(s.width / 2, s.depth / 2, z1))
+
+
+def _internal(i):
+    sc = _scene()
+    if i.shape == "cylinder":
+        return sc.Cylinder(z_bottom=i.z[0], z_top=i.z[1], radius=i.diameter / 2)
+    return sc.Box(lower=tuple(i.lower), upper=tuple(i.upper))
+
+
+def _patches(plant, loc) -> list:
+    """PatchLocations of a location (one per port for wall ports with ``count``)."""
+    sc = _scene()
+    v = plant.vessel
+    if loc.at in ("bottom", "top"):
+        ox, oy = loc.offset or (0.0, 0.0)
+        z = v.z_bottom if loc.at == "bottom" else v.z_top
+        side = -1 if loc.at == "bottom" else 1
+        if loc.diameter is not None:
+            return [sc.PatchLocation(axis=2, side=side, center=(ox, oy, z), shape="disc", radius=loc.diameter / 2)]
+        if loc.width is not None:
+            return [sc.PatchLocation(axis=2, side=side, center=(ox, oy, z), shape="rect",
+                                     half_widths=(loc.width / 2, loc.depth / 2))]
+        return [sc.PatchLocation(axis=2, side=side, center=(ox, oy, z), shape="all")]
+    out = []
+    for k in range(loc.count):
+        az = loc.azimuth_rad() + 2 * math.pi * k / loc.count
+        c, s = math.cos(az), math.sin(az)
+        axis, side = (0, 1 if c >= 0 else -1) if abs(c) >= abs(s) - 1e-12 else (1, 1 if s >= 0 else -1)
+        r = v.half_extent_at(loc.z, az)
+        center = (r * c if abs(c) > 1e-12 else 0.0, r * s if abs(s) > 1e-12 else 0.0, loc.z)
+        if loc.diameter is not None:
+            out.append(sc.PatchLocation(axis=axis, side=side, center=center, shape="disc", radius=loc.diameter / 2))
+        else:
+            out.append(sc.PatchLocation(axis=axis, side=side, center=center, shape="rect",
+                                        half_widths=(loc.width / 2, loc.height / 2)))
+    return out
+
+
+def _flow_area(plant, loc) -> float:
+    """Area a velocity of this inlet is taken over (one port)."""
+    a = loc.port_area
+    if a is not None:
+        return a
+    v = plant.vessel
+    return v.area_at(v.z_bottom if loc.at == "bottom" else v.z_top)
+
+
+def inlet_pressure(plant, inlet) -> float:
+    """Absolute pressure used for an inlet's density (Pa); see module docstring."""
+    if inlet.pressure is not None:
+        return inlet.pressure
+    p_out = plant.outlets[0].pressure if plant.outlets else 101325.0
+    if inlet.location.at == "bottom" and plant.initial_bed is not None and plant.kind != "vortex_unit":
+        span = bed_span(plant)
+        if span is not None:
+            area = plant.vessel.area_at(span[0])
+            return p_out + bed_mass(plant) * plant.physics.gravity / area
+    return p_out
+
+
+def gas_inlet_mass_flow(plant, inlet) -> float:
+    """Total mass flow (kg/s) of a gas inlet over all its ports."""
+    Y = properties.mass_fractions_of(inlet)
+    if inlet.mass_flow is not None:
+        return inlet.mass_flow
+    if inlet.normal_flow is not None:
+        from .units import NORMAL_P_PA, NORMAL_T_K
+        return inlet.normal_flow * properties.density(Y, NORMAL_T_K, NORMAL_P_PA)
+    rho = properties.density(Y, inlet.temperature, inlet_pressure(plant, inlet))
+    u = inlet.superficial_velocity if inlet.superficial_velocity is not None else inlet.velocity
+    return u * _flow_area(plant, inlet.location) * rho * inlet.location.count
+
+
+def _gas(plant):
+    sc = _scene()
+    g = plant.gas
+    inlets = [i for i in plant.gas_inlets if i.enabled]
+    if g.has_composition:
+        Y = properties.mass_fractions_of(g)
+    elif inlets:
+        Y = properties.mass_fractions_of(inlets[0])
+    else:
+        Y = properties.mole_to_mass({"N2": 0.79, "O2": 0.21})
+    T = g.temperature or (plant.initial_bed.temperature if plant.initial_bed else None) or \
+        (inlets[0].temperature if inlets else 293.15)
+    P = g.pressure or (plant.outlets[0].pressure if plant.outlets else 101325.0)
+    return sc.GasProperties(
+        molar_mass_kg_mol=g.molar_mass or properties.molar_mass(Y),
+        viscosity_Pa_s=g.viscosity or properties.viscosity(Y, T, P),
+        temperature_K=T, pressure_Pa=P, mass_fractions=Y)
+
+
+def _scene_parts(plant):
+    sc = _scene()
+    v = plant.vessel
+    vessel = sc.Vessel(sections=tuple(_shape(s, z0, z1) for s, z0, z1 in v.stack),
+                       internals=tuple(_internal(i) for i in v.internals))
+    gas_inlets = []
+    for g in plant.gas_inlets:
+        if not g.enabled:
+            continue
+        total = gas_inlet_mass_flow(plant, g)
+        Y = properties.mass_fractions_of(g)
+        patches = _patches(plant, g.location)
+        for k, patch in enumerate(patches):
+            name = g.name if len(patches) == 1 else f"{g.name}_{k + 1}"
+            gas_inlets.append(sc.GasInlet(name=name, location=patch, mass_flow_kg_s=total / len(patches),
+                                          temperature_K=g.temperature, mass_fractions=Y))
+    outlets = []
+    for o in plant.outlets:
+        patches = _patches(plant, o.location)
+        for k, patch in enumerate(patches):
+            outlets.append(sc.GasOutlet(name=o.name if len(patches) == 1 else f"{o.name}_{k + 1}",
+                                        location=patch, pressure_Pa=o.pressure))
+    materials = []
+    for m in plant.materials:
+        ds, fs = m.size.bins_by_mass()
+        materials.append(sc.SolidsMaterial(
+            name=m.name, density_kg_m3=m.density, diameters_m=ds, mass_fractions=fs, sphericity=m.sphericity,
+            heat_capacity_J_kgK=m.heat_capacity, restitution=m.restitution, friction=m.friction,
+            composition=dict(m.composition)))
+    solids_inlets = []
+    for s in plant.solids_inlets:
+        if not s.enabled:
+            continue
+        comp = s.composition if s.composition is not None else plant.material(s.material).composition
+        for k, patch in enumerate(ps := _patches(plant, s.location)):
+            solids_inlets.append(sc.SolidsInlet(
+                name=s.name if len(ps) == 1 else f"{s.name}_{k + 1}", location=patch, material=s.material,
+                mass_flow_kg_s=s.mass_flow / len(ps), temperature_K=s.temperature, voidage=s.voidage,
+                carrier_gas=s.carrier_gas, composition=dict(comp)))
+    solids_outlets = []
+    for s in plant.solids_outlets:
+        if not s.enabled:
+            continue
+        for k, patch in enumerate(ps := _patches(plant, s.location)):
+            solids_outlets.append(sc.SolidsOutlet(
+                name=s.name if len(ps) == 1 else f"{s.name}_{k + 1}", location=patch, mode=s.mode,
+                mass_flow_kg_s=(s.mass_flow or 0.0) / len(ps),
+                return_to=tuple(s.return_to) if s.return_to is not None else None))
+    beds = ()
+    if plant.initial_bed is not None:
+        b = plant.initial_bed
+        z0, z1 = bed_span(plant)
+        beds = (sc.InitialBed(material=b.material, z_bottom_m=z0, z_top_m=z1, solids_fraction=b.solids_fraction,
+                              temperature_K=b.temperature, placement=b.placement),)
+    ph = plant.physics
+    mp = ph.mppic
+    physics = sc.Physics(
+        solids_model=ph.solids_model,
+        drag=sc.DragSpec(model=ph.drag.model, params=dict(ph.drag.params)),
+        effects=tuple(ph.effects),
+        mppic=sc.MPPICParams(P_s_Pa=mp.P_s, b_exponent=mp.b, eps_cp=mp.eps_cp, eps_reg=mp.eps_reg,
+                             e_correction=mp.e_correction, e_wall=mp.e_wall, damping=mp.damping,
+                             isotropy=mp.isotropy),
+        gravity=(0.0, 0.0, -ph.gravity))
+    n = plant.numerics
+    w = n.parcel_weight
+    if n.parcel_diameter is not None:
+        w = max(1.0, parcel_weight(plant) or 1.0)
+    numerics = sc.Numerics(
+        end_time_s=n.end_time, dt_initial_s=n.dt_initial, dt_min_s=n.dt_min, dt_max_s=n.dt_max, cfl=n.cfl,
+        parcel_travel_cells=n.parcel_travel_cells, pressure_tolerance=n.pressure_tolerance,
+        max_pressure_iterations=n.max_pressure_iterations, n_parcels=n.n_parcels, parcel_weight=w,
+        sort_interval_steps=n.sort_interval_steps, averaging_start_s=n.averaging_start,
+        output_interval_s=n.output_interval, checkpoint_interval_s=n.checkpoint_interval, seed=n.seed)
+    return dict(grid=grid_of(plant), vessel=vessel, gas=_gas(plant), gas_inlets=tuple(gas_inlets),
+                outlets=tuple(outlets), solids_inlets=tuple(solids_inlets), solids_outlets=tuple(solids_outlets),
+                materials=tuple(materials), initial_beds=beds, physics=physics, numerics=numerics, name=plant.name)
+
+
+def build_scene(plant):
+    """The solver Scene (pure SI) of a validated plant; a Scene the solver refuses becomes
+    a :class:`PlantError` naming the field."""
+    sc = _scene()
+    disp = _display(plant.source) if plant.source is not None else "<plant>"
+    try:
+        return sc.Scene(**_scene_parts(plant))
+    except sc.SceneError as exc:
+        text = str(exc)
+        path, _, why = text.partition(": ")
+        raise PlantError([Problem(disp, path if why else "", why or text)]) from None

@@ -1,0 +1,233 @@
+"""Cross-checks of a validated plant: what no single field can know.
+
+``cross_check(plant, raw)`` returns ``(errors, warnings)``; errors are
+``(dotted_path, why, value)`` (value ``RAW``: quote what the file says at that path),
+warnings ``(dotted_path, why)``. Checked:
+
+* names unique; materials and carrier gases referenced exist;
+* inlets, outlets and return points lie on or inside the vessel;
+* the initial bed fits in the vessel and starts below MP-PIC close pack;
+* a solids inflow without a withdrawal (or the reverse) is an error unless
+  ``initial_bed.changing_inventory: true``; mass flows that do not balance warn;
+* declared inlet and outlet pressures agree with the inventory's weight per area (warn
+  beyond 20 %);
+* a parcel (as a sphere of its real particles) larger than a cell warns.
+"""
+from __future__ import annotations
+
+import math
+
+from .templates import _RAW as RAW
+
+__all__ = ["cross_check", "bed_span", "bed_mass", "parcel_weight", "RAW"]
+
+G_TOL = 1e-9
+
+
+def _kpa(p: float) -> str:
+    return f"{p / 1000:.4g} kPa"
+
+
+def bed_span(plant) -> tuple[float, float] | None:
+    """(z_bottom, z_top) of the initial bed in m, or None (no bed, or it does not fit)."""
+    bed = plant.initial_bed
+    if bed is None:
+        return None
+    v = plant.vessel
+    z0 = v.z_bottom if bed.z_bottom is None else bed.z_bottom
+    if bed.height is not None:
+        return z0, z0 + bed.height
+    m = plant.material(bed.material)
+    h = v.height_for_volume(z0, bed.mass / (m.density * bed.solids_fraction))
+    return (z0, z0 + h) if math.isfinite(h) else None
+
+
+def bed_mass(plant) -> float | None:
+    """Solids mass of the initial bed in kg."""
+    bed = plant.initial_bed
+    if bed is None:
+        return None
+    if bed.mass is not None:
+        return bed.mass
+    span = bed_span(plant)
+    m = plant.material(bed.material)
+    return m.density * bed.solids_fraction * plant.vessel.volume_between(*span)
+
+
+def parcel_weight(plant) -> float | None:
+    """Real particles per parcel implied by the numerics (None if it cannot be known)."""
+    n = plant.numerics
+    if n.parcel_weight is not None:
+        return n.parcel_weight
+    bed = plant.initial_bed
+    if bed is None:
+        return None
+    m = plant.material(bed.material)
+    v_mean = m.size.mean_particle_mass_per_density()
+    if n.parcel_diameter is not None:
+        return (math.pi / 6 * n.parcel_diameter ** 3) / v_mean
+    if n.n_parcels is not None:
+        mass = bed_mass(plant)
+        return mass / (m.density * v_mean) / n.n_parcels
+    return None
+
+
+def _unique(errors, items, what):
+    names = [i.name for i in items]
+    for n in sorted({n for n in names if names.count(n) > 1}):
+        errors.append((f"{what}.{n}", "is used by more than one item (names must be unique)", n))
+
+
+def _check_location(errors, plant, path: str, loc) -> None:
+    v = plant.vessel
+    lp = f"{path}.location"
+    if loc.at in ("bottom", "top"):
+        s, z0, z1 = v.stack[0] if loc.at == "bottom" else v.stack[-1]
+        z = z0 if loc.at == "bottom" else z1
+        ox, oy = loc.offset or (0.0, 0.0)
+        if loc.diameter is not None:
+            r = loc.diameter / 2
+            pts = [(ox + r * math.cos(a), oy + r * math.sin(a)) for a in
+                   [i * math.pi / 8 for i in range(16)]]
+            what = f"a {loc.diameter:g} m disc"
+        elif loc.width is not None:
+            pts = [(ox + sx * loc.width / 2, oy + sy * loc.depth / 2) for sx in (-1, 1) for sy in (-1, 1)]
+            what = f"a {loc.width:g} m x {loc.depth:g} m rectangle"
+        else:
+            pts, what = [(ox, oy)], "the centre"
+        zz = z0 if loc.at == "bottom" else z1
+        if not all(v.contains(x, y, zz, tol=1e-9 + 1e-6 * max(v.half_extents_xy())) for x, y in pts):
+            errors.append((lp, f"{what} at the {loc.at} does not fit on the {loc.at} of section {s.name}", RAW))
+    elif loc.at == "wall":
+        h = loc.diameter if loc.diameter is not None else loc.height
+        w = loc.diameter if loc.diameter is not None else loc.width
+        if not (v.z_bottom - G_TOL <= loc.z - h / 2 and loc.z + h / 2 <= v.z_top + G_TOL):
+            errors.append((f"{lp}.z", f"puts the port ({h:g} m tall) outside the vessel "
+                                      f"(z from {v.z_bottom:g} m to {v.z_top:g} m)", RAW))
+            return
+        s, z0, z1 = v.section_at(loc.z)
+        if s.shape == "box":
+            az = math.degrees(loc.azimuth_rad()) % 360
+            if loc.count != 1 or min(abs(az - a) for a in (0, 90, 180, 270, 360)) > 1e-6:
+                errors.append((f"{lp}.azimuth", f"is not on a wall of the box section {s.name} "
+                                                f"(use side x-, x+, y-, y+ or azimuth 0/90/180/270 deg)", RAW))
+                return
+            along = s.depth if round(az) % 180 == 0 else s.width
+            if w > along + G_TOL:
+                errors.append((lp, f"a port {w:g} m wide does not fit on a {along:g} m wide wall of section {s.name}", RAW))
+        else:
+            r = s.radius_at((loc.z - z0) / (z1 - z0))
+            if w > 2 * r + G_TOL:
+                errors.append((lp, f"a port {w:g} m wide does not fit on section {s.name} ({2 * r:g} m across)", RAW))
+
+
+def cross_check(plant, raw: dict | None = None):
+    errors: list[tuple] = []
+    warnings: list[tuple] = []
+    v = plant.vessel
+
+    _unique(errors, plant.materials, "materials")
+    _unique(errors, plant.solids_inlets, "solids_inlets")
+    _unique(errors, plant.solids_outlets, "solids_outlets")
+    names = [*(g.name for g in plant.gas_inlets), *(o.name for o in plant.outlets)]
+    for n in sorted({n for n in names if names.count(n) > 1}):
+        errors.append((f"gas_inlets.{n}", "is also the name of another gas inlet or outlet (gas patch names must be unique)", n))
+    materials = [m.name for m in plant.materials]
+    gas_names = [g.name for g in plant.gas_inlets]
+
+    for g in plant.gas_inlets:
+        _check_location(errors, plant, f"gas_inlets.{g.name}", g.location)
+        if g.velocity is not None and g.location.port_area is None and g.location.at == "wall":
+            errors.append((f"gas_inlets.{g.name}.velocity", "needs a port size (diameter, or width and height)", RAW))
+    for o in plant.outlets:
+        _check_location(errors, plant, f"outlets.{o.name}", o.location)
+    for si in plant.solids_inlets:
+        p = f"solids_inlets.{si.name}"
+        _check_location(errors, plant, p, si.location)
+        if si.material not in materials:
+            errors.append((f"{p}.material", f"is not a listed material (have: {', '.join(materials)})", si.material))
+        if si.carrier_gas is not None and si.carrier_gas not in gas_names:
+            errors.append((f"{p}.carrier_gas", f"is not a gas inlet (have: {', '.join(gas_names) or 'none'})", si.carrier_gas))
+    for so in plant.solids_outlets:
+        p = f"solids_outlets.{so.name}"
+        _check_location(errors, plant, p, so.location)
+        if so.return_to is not None and not v.contains(*so.return_to):
+            errors.append((f"{p}.return_to", "lies outside the vessel", RAW))
+
+    bed = plant.initial_bed
+    span = None
+    if bed is not None:
+        if bed.material not in materials:
+            errors.append(("initial_bed.material", f"is not a listed material (have: {', '.join(materials)})", bed.material))
+            return errors, warnings
+        z0 = v.z_bottom if bed.z_bottom is None else bed.z_bottom
+        if not (v.z_bottom - G_TOL <= z0 < v.z_top):
+            errors.append(("initial_bed.z_bottom", f"lies outside the vessel (z from {v.z_bottom:g} m to {v.z_top:g} m)", RAW))
+            return errors, warnings
+        span = bed_span(plant)
+        if span is None:
+            errors.append(("initial_bed.mass", f"does not fit in the vessel at solids_fraction {bed.solids_fraction:g}", RAW))
+        elif span[1] > v.z_top + G_TOL:
+            errors.append(("initial_bed.height", f"reaches z = {span[1]:g} m, above the vessel top ({v.z_top:g} m)", RAW))
+            span = None
+        if plant.physics.solids_model == "mppic" and bed.solids_fraction > plant.physics.mppic.eps_cp + 1e-12:
+            errors.append(("initial_bed.solids_fraction", f"is above close pack (physics.mppic.eps_cp = "
+                                                          f"{plant.physics.mppic.eps_cp:g}); start a bed below it", RAW))
+
+    # ---- solids balance
+    feeds = [s for s in plant.solids_inlets if s.enabled and s.mass_flow > 0]
+    draws = [s for s in plant.solids_outlets if s.withdraws]
+    changing = bed is None or bed.changing_inventory
+    if not changing:
+        if feeds and not draws:
+            total = sum(s.mass_flow for s in feeds)
+            errors.append((f"solids_inlets.{feeds[0].name}.mass_flow",
+                           f"feeds {total:g} kg/s of solids with no withdrawal: add a solids_outlets item "
+                           f"(mass_flow or level_control) or declare initial_bed.changing_inventory: true", RAW))
+        if draws and not feeds:
+            errors.append((f"solids_outlets.{draws[0].name}.mode",
+                           "withdraws solids with no solids inflow: add a solids_inlets item "
+                           "or declare initial_bed.changing_inventory: true", draws[0].mode))
+        if feeds and draws and all(d.mode == "mass_flow" for d in draws):
+            fin, fout = sum(s.mass_flow for s in feeds), sum(d.mass_flow for d in draws)
+            if abs(fin - fout) > 0.01 * max(fin, fout):
+                warnings.append((f"solids_outlets.{draws[0].name}.mass_flow",
+                                 f"solids in ({fin:g} kg/s) and out ({fout:g} kg/s) differ by more than 1 %: "
+                                 f"the inventory will drift (use mode: level_control to hold it)"))
+
+    # ---- pressures vs inventory weight per area
+    if span is not None and plant.kind != "vortex_unit" and plant.physics.gravity > 0:
+        mass = bed_mass(plant)
+        area = v.area_at(span[0])
+        weight_pa = mass * plant.physics.gravity / area if area > 0 else 0.0
+        tops = [o for o in plant.outlets if o.location.at == "top"]
+        bottoms = [g for g in plant.gas_inlets if g.enabled and g.location.at == "bottom" and g.pressure is not None]
+        if tops and bottoms and weight_pa > 0:
+            p_out = tops[0].pressure
+            for g in bottoms:
+                dp = g.pressure - p_out
+                if abs(dp - weight_pa) > 0.2 * weight_pa:
+                    warnings.append((f"gas_inlets.{g.name}.pressure",
+                                     f"declares {_kpa(g.pressure)}, {_kpa(dp)} above outlet {tops[0].name} "
+                                     f"({_kpa(p_out)}), but the initial bed weighs {_kpa(weight_pa)} per area "
+                                     f"({abs(dp - weight_pa) / weight_pa:.0%} apart; more than 20 %)"))
+
+    # ---- parcels vs cells
+    if bed is not None and not errors:
+        w = parcel_weight(plant)
+        n = plant.numerics
+        key = next((k for k in ("n_parcels", "parcel_weight", "parcel_diameter") if getattr(n, k) is not None), None)
+        if w is not None and key is not None:
+            m = plant.material(bed.material)
+            d_mean = (6 * m.size.mean_particle_mass_per_density() / math.pi) ** (1 / 3)
+            if w < 1 - 1e-9:
+                errors.append((f"numerics.{key}", f"gives {w:.3g} particles per parcel: fewer than one "
+                                                  f"(use fewer parcels)", RAW))
+            else:
+                d_parcel = d_mean * w ** (1 / 3)
+                h = min(n.cell_size)
+                if d_parcel > h * (1 + 1e-9):
+                    warnings.append((f"numerics.{key}",
+                                     f"makes a parcel ({w:.3g} particles of {d_mean * 1e6:.4g} um) a sphere of "
+                                     f"{d_parcel * 1000:.3g} mm, larger than the smallest cell ({h * 1000:.3g} mm)"))
+    return errors, warnings

@@ -1,0 +1,598 @@
+"""The plant schema: what a plant file may say, as pydantic models holding SI floats.
+
+Top-level keys of a plant (see README for a tour):
+
+``name, kind, description, extends, sources, vessel, gas, gas_inlets, solids_inlets,
+solids_outlets, outlets, materials, initial_bed, physics, numerics``
+
+After validation every dimensional attribute is an SI float (``inlet.temperature`` in K,
+``outlet.pressure`` in Pa, ``material.size.mono`` in m, ...). Unknown keys are errors.
+Cross-checks between parts (references, positions, balances) live in ``checks.py``.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Literal, Optional
+
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, field_validator, model_validator
+
+from .quantities import (GAS_SPECIES, Coord, PROXIMATE, SOLID_SPECIES, Acceleration, Angle, Density, Fraction,
+                         HeatCapacity, HeatFlux, Length, Mass, MassFlow, MolarMass, Name, NonNegInt,
+                         NonNegNumber, NormalFlow, Num, OpenFraction, PositiveInt, PositiveNumber,
+                         PosLength, PosTime, Pressure, Restitution, Stiffness, Stress, TempDiff,
+                         Temperature, Time, Velocity, Viscosity, check_fractions)
+from .schema_vessel import Location, Vessel
+
+__all__ = ["Plant", "GasComposition", "GasInlet", "SolidsInlet", "SolidsOutlet", "Outlet", "Material",
+           "SizeDistribution", "InitialBed", "Physics", "Drag", "MPPIC", "CGHS", "DEM", "Numerics", "Source",
+           "Gas", "KINDS", "DRAG_MODELS", "EFFECTS", "Location", "Vessel"]
+
+KINDS = ("fcc_regenerator", "bubbling_bed", "gasifier", "vortex_unit")
+
+# Drag laws of physics.md section 3 (solver.drag.MODELS implements them; optional variants too).
+DRAG_MODELS = ("wen_yu", "gidaspow", "gidaspow_blend", "syamlal_obrien", "bvk", "tgs", "tgs_mfix",
+               "tgs_openfoam", "tpkkv", "radl2014", "radl2014_cfdem", "sarkar2016", "gao2018",
+               "schiller_naumann", "stokes")
+# Effects the solver knows (architecture.md "Effects"); add a name here with its module.
+EFFECTS = ("heat_transfer", "species", "coke_combustion", "co_oxidation", "drying", "pyrolysis",
+           "char_gasification", "gas_reactions", "wall_heat", "radiation", "conduction")
+
+
+class Base(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_default=False, populate_by_name=True)
+
+
+# --------------------------------------------------------------------------- gas
+class GasComposition(Base):
+    """Exactly one of ``mass_fractions`` or ``mole_fractions`` (species of the gas set)."""
+
+    mass_fractions: Optional[dict[str, Fraction]] = None
+    mole_fractions: Optional[dict[str, Fraction]] = None
+
+    @field_validator("mass_fractions", "mole_fractions")
+    @classmethod
+    def _fractions(cls, v, info):
+        if v is not None:
+            check_fractions(v, GAS_SPECIES, info.field_name.replace("_", " "))
+        return v
+
+    @model_validator(mode="after")
+    def _one_composition(self):
+        given = [k for k in ("mass_fractions", "mole_fractions") if getattr(self, k) is not None]
+        if len(given) > 1:
+            raise ValueError("give mass_fractions or mole_fractions, not both")
+        return self
+
+    @property
+    def has_composition(self) -> bool:
+        return self.mass_fractions is not None or self.mole_fractions is not None
+
+
+FLOW_KEYS = ("velocity", "superficial_velocity", "mass_flow", "normal_flow")
+
+
+class GasInlet(GasComposition):
+    """A gas inflow. Give exactly one of:
+
+    * ``mass_flow`` ("3.17 kg/s", "82 t/h"),
+    * ``normal_flow`` ("40 Nm3/h", volume at 273.15 K and 101.325 kPa),
+    * ``superficial_velocity`` (over the vessel cross-section at the inlet),
+    * ``velocity`` (through the port's own area: disc or rectangle).
+
+    ``pressure`` is the expected absolute pressure at the inlet (a result of the run; used to
+    turn velocities into mass flows and cross-checked against the bed weight).
+    """
+
+    name: Name
+    location: Location
+    velocity: Optional[Velocity] = None
+    superficial_velocity: Optional[Velocity] = None
+    mass_flow: Optional[MassFlow] = None
+    normal_flow: Optional[NormalFlow] = None
+    pressure: Optional[Pressure] = None
+    temperature: Temperature
+    enabled: bool = True
+
+    @model_validator(mode="after")
+    def _one_flow(self):
+        given = [k for k in FLOW_KEYS if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of {', '.join(FLOW_KEYS)} (got {', '.join(given) or 'none'})")
+        if not self.has_composition:
+            raise ValueError("needs a composition: mass_fractions or mole_fractions")
+        return self
+
+    @property
+    def flow_key(self) -> str:
+        return next(k for k in FLOW_KEYS if getattr(self, k) is not None)
+
+
+class Gas(GasComposition):
+    """The gas filling the vessel at the start (defaults: the first gas inlet's composition,
+    the initial bed's temperature, the first outlet's pressure). ``viscosity`` and
+    ``molar_mass`` override the values computed from the composition (e.g. "air 1.8e-5 Pa s")."""
+
+    temperature: Optional[Temperature] = None
+    pressure: Optional[Pressure] = None
+    viscosity: Optional[Viscosity] = None
+    molar_mass: Optional[MolarMass] = None
+
+
+class Outlet(Base):
+    """A gas pressure outlet (absolute pressure held at its faces)."""
+
+    name: Name
+    location: Location
+    pressure: Pressure
+
+
+# --------------------------------------------------------------------------- solids
+def _solid_composition(comp: dict[str, float], what: str) -> None:
+    check_fractions(comp, SOLID_SPECIES, what, must_sum_to_one=False)
+    prox = [k for k in comp if k in PROXIMATE]
+    if prox:
+        total = sum(comp[k] for k in prox)
+        if abs(total - 1) > 1e-6:
+            raise ValueError(f"{what}: the proximate analysis ({', '.join(PROXIMATE)}) sums to {total:.9g}, not 1")
+
+
+class SolidsInlet(Base):
+    """Solids fed at ``mass_flow``; ``composition`` (mass fractions on the particle, e.g.
+    ``{C: 0.009, H: 0.00072}``) defaults to the material's; ``carrier_gas`` names the gas inlet
+    that conveys them (same port)."""
+
+    name: Name
+    location: Location
+    material: Name
+    mass_flow: MassFlow
+    temperature: Temperature
+    composition: Optional[dict[str, Fraction]] = None
+    voidage: OpenFraction = 0.9
+    carrier_gas: Optional[Name] = None
+    enabled: bool = True
+
+    @field_validator("composition")
+    @classmethod
+    def _comp(cls, v):
+        if v is not None:
+            _solid_composition(v, "composition")
+        return v
+
+
+SOLIDS_OUTLET_MODES = ("mass_flow", "level_control", "cyclone_return", "free")
+
+
+class SolidsOutlet(Base):
+    """A solids withdrawal. ``mode``:
+
+    * ``mass_flow``: withdraw ``mass_flow``;
+    * ``level_control``: withdraw what holds the inventory at ``target_inventory`` (default:
+      the initial inventory), starting from ``mass_flow`` if given (the nominal rate);
+    * ``cyclone_return``: solids leaving through ``location`` re-enter at ``return_to``
+      ([x, y, z]); not a withdrawal from the plant;
+    * ``free``: whatever reaches the patch leaves.
+
+    ``mode`` defaults to ``mass_flow`` when a mass flow is given, else ``free``.
+    """
+
+    name: Name
+    location: Location
+    mode: Optional[Literal["mass_flow", "level_control", "cyclone_return", "free"]] = None
+    mass_flow: Optional[MassFlow] = None
+    target_inventory: Optional[Mass] = None
+    return_to: Optional[tuple[Coord, Coord, Coord]] = None
+    pressure: Optional[Pressure] = None
+    enabled: bool = True
+
+    @model_validator(mode="after")
+    def _mode(self):
+        if self.mode is None:
+            self.mode = "mass_flow" if self.mass_flow is not None else "free"
+        if self.mode == "mass_flow" and self.mass_flow is None:
+            raise ValueError("mode mass_flow needs mass_flow")
+        if self.mode in ("cyclone_return", "free") and self.mass_flow is not None:
+            raise ValueError(f"mode {self.mode} takes no mass_flow (remove it or use mode: mass_flow)")
+        if self.mode == "cyclone_return" and self.return_to is None:
+            raise ValueError("mode cyclone_return needs return_to: [x, y, z]")
+        if self.mode != "cyclone_return" and self.return_to is not None:
+            raise ValueError(f"return_to is only for mode cyclone_return (mode is {self.mode})")
+        if self.mode != "level_control" and self.target_inventory is not None:
+            raise ValueError(f"target_inventory is only for mode level_control (mode is {self.mode})")
+        return self
+
+    @property
+    def withdraws(self) -> bool:
+        return self.enabled and self.mode != "cyclone_return"
+
+
+class Lognormal(Base):
+    """Lognormal by mass: median ``d50``, geometric standard deviation ``gsd`` (> 1), cut at
+    ``span`` geometric standard deviations each side into ``bins`` equal-log-width bins."""
+
+    d50: PosLength
+    gsd: Num(1.0, lo_open=True)
+    bins: Num(1, 64, integer=True) = 8
+    span: Num(0.5, 5.0) = 2.5
+
+
+class SizeDistribution(Base):
+    """Particle sizes: exactly one of ``mono`` ("70 um"), ``table`` ([[d, fraction], ...]) or
+    ``lognormal``; fractions by mass unless ``basis: number``."""
+
+    mono: Optional[PosLength] = None
+    table: Optional[list[tuple[PosLength, Fraction]]] = None
+    lognormal: Optional[Lognormal] = None
+    basis: Literal["mass", "number"] = "mass"
+
+    @model_validator(mode="before")
+    @classmethod
+    def _shorthand(cls, data: Any):
+        if isinstance(data, str):  # size: 70 um
+            return {"mono": data}
+        return data
+
+    @model_validator(mode="after")
+    def _one_form(self):
+        given = [k for k in ("mono", "table", "lognormal") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of mono, table, lognormal (got {', '.join(given) or 'none'})")
+        if self.table is not None:
+            if not self.table:
+                raise ValueError("table needs at least one [diameter, fraction] row")
+            total = sum(f for _, f in self.table)
+            if abs(total - 1) > 1e-6:
+                raise ValueError(f"table fractions sum to {total:.9g}, not 1 (within 1e-6)")
+            ds = [d for d, _ in self.table]
+            if len(set(ds)) != len(ds):
+                raise ValueError("table diameters must be distinct")
+        return self
+
+    def bins_by_mass(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Discrete (diameters_m, mass_fractions) of this distribution."""
+        if self.mono is not None:
+            return (self.mono,), (1.0,)
+        if self.table is not None:
+            ds = [d for d, _ in self.table]
+            fs = [f for _, f in self.table]
+        else:
+            ln = self.lognormal
+            s = math.log(ln.gsd)
+            n = ln.bins
+            if n == 1:
+                return (ln.d50,), (1.0,)
+            edges = [-ln.span + 2 * ln.span * i / n for i in range(n + 1)]
+            cdf = [0.5 * (1 + math.erf(e / math.sqrt(2))) for e in edges]
+            fs = [cdf[i + 1] - cdf[i] for i in range(n)]
+            ds = [ln.d50 * math.exp(s * 0.5 * (edges[i] + edges[i + 1])) for i in range(n)]
+            if self.basis == "number":  # a lognormal by number: weight the bins by d^3
+                fs = [f * d ** 3 for f, d in zip(fs, ds)]
+            total = sum(fs)
+            return tuple(ds), tuple(f / total for f in fs)
+        if self.basis == "number":
+            fs = [f * d ** 3 for f, d in zip(fs, ds)]
+        total = sum(fs)
+        return tuple(ds), tuple(f / total for f in fs)
+
+    def mean_particle_mass_per_density(self) -> float:
+        """Mass of the average particle / density (m^3): total volume over particle count."""
+        ds, fs = self.bins_by_mass()
+        n_per_volume = sum(f / (math.pi / 6 * d ** 3) for d, f in zip(ds, fs))
+        return 1.0 / n_per_volume
+
+    def sauter_diameter(self) -> float:
+        ds, fs = self.bins_by_mass()
+        return 1.0 / sum(f / d for d, f in zip(ds, fs))
+
+
+class SpeciesProps(Base):
+    """Properties of one particle species (e.g. biomass fixed carbon, ash, volatiles)."""
+
+    density: Optional[Density] = None
+    heat_capacity: Optional[HeatCapacity] = None
+    molar_mass: Optional[MolarMass] = None
+    formula: Optional[str] = None
+    note: Optional[str] = None
+
+
+class Material(Base):
+    """A particulate material. ``composition``: mass fractions on the particle (coke C, H on a
+    catalyst; proximate analysis of a fuel, which must sum to 1)."""
+
+    name: Name
+    density: Density
+    size: SizeDistribution
+    heat_capacity: HeatCapacity = 1100.0
+    sphericity: Num(0.0, 1.0, lo_open=True) = 1.0
+    restitution: Restitution = 0.9
+    friction: NonNegNumber = 0.3
+    youngs_modulus: Optional[Stress] = None
+    poisson_ratio: Optional[Num(0.0, 0.5, hi_open=True)] = None
+    composition: dict[str, Fraction] = Field(default_factory=dict)
+    species: dict[str, SpeciesProps] = Field(default_factory=dict)
+    ultimate_analysis_daf: Optional[dict[str, Fraction]] = None
+    note: Optional[str] = None
+
+    @field_validator("composition")
+    @classmethod
+    def _comp(cls, v):
+        _solid_composition(v, "composition")
+        return v
+
+    @field_validator("ultimate_analysis_daf")
+    @classmethod
+    def _ult(cls, v):
+        if v is not None:
+            check_fractions(v, ("C", "H", "O", "N", "S"), "ultimate analysis", must_sum_to_one=True)
+        return v
+
+
+class InitialBed(Base):
+    """The initial inventory: ``material`` from ``z_bottom`` (default: vessel bottom) up to
+    ``height``, or as much height as ``mass`` fills, at ``solids_fraction``.
+    ``changing_inventory: true`` declares that solids in- and outflows need not balance."""
+
+    material: Name
+    height: Optional[PosLength] = None
+    mass: Optional[Mass] = None
+    z_bottom: Optional[Length] = None
+    solids_fraction: OpenFraction
+    temperature: Temperature = 293.15
+    composition: Optional[dict[str, Fraction]] = None
+    placement: Literal["lattice", "random"] = "lattice"
+    changing_inventory: bool = False
+
+    @model_validator(mode="after")
+    def _one_amount(self):
+        given = [k for k in ("height", "mass") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of height, mass (got {', '.join(given) or 'none'})")
+        if self.composition is not None:
+            _solid_composition(self.composition, "composition")
+        return self
+
+
+# --------------------------------------------------------------------------- physics
+class Drag(Base):
+    """Drag law: ``model`` (a name of solver.drag.MODELS) and its ``params``; a plain name
+    (``drag: bvk``) is shorthand for ``{model: bvk}``."""
+
+    model: str
+    params: dict[str, float] = Field(default_factory=dict)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _shorthand(cls, data: Any):
+        if isinstance(data, str):
+            return {"model": data}
+        return data
+
+    @field_validator("model")
+    @classmethod
+    def _known(cls, v):
+        if v not in DRAG_MODELS:
+            raise ValueError(f"is not a known drag law (known: {', '.join(DRAG_MODELS)})")
+        return v
+
+
+class MPPIC(Base):
+    """MP-PIC solid stress tau_s = P_s eps_s^b / max(eps_cp - eps_s, eps_reg (1 - eps_s))
+    (Harris & Crighton 1994) and the bounded velocity correction (Snider 2001)."""
+
+    P_s: Stress = 1.0
+    b: Num(1.0) = 3.0
+    eps_cp: Num(0.3, 0.75, hi_open=True) = 0.6
+    eps_reg: PositiveNumber = 1e-8
+    e_correction: Restitution = 0.85
+    e_wall: Restitution = 0.9
+    damping: bool = True
+    isotropy: bool = True
+
+
+class CGHS(Base):
+    """Coarse-grained hard spheres (Lu, Li, Benyahia 2017): collision-parameter scaling
+    ``M1``..``M5`` (physics.md 2b); ``e_cgp`` sets the CGP restitution directly; ``e_floor``
+    bounds it from below where M5 has no answer."""
+
+    scaling: Literal["M1", "M2", "M3", "M4", "M5"] = "M5"
+    e_cgp: Optional[Restitution] = None
+    e_floor: Num(0.0, 1.0, lo_open=True) = 0.05
+    e_wall: Restitution = 0.9
+
+
+class DEM(Base):
+    """Soft-sphere DEM (Cundall & Strack 1979): ``linear`` spring-dashpot with ``k_n`` or
+    ``hertz`` (Hertz–Mindlin, from the material's Young's modulus and Poisson ratio)."""
+
+    contact: Literal["linear", "hertz"] = "linear"
+    k_n: Optional[Stiffness] = None
+    k_t_ratio: PositiveNumber = 2.0 / 7.0
+    eta_t_ratio: NonNegNumber = 0.5
+    e: Num(0.0, 1.0, lo_open=True) = 0.9
+    mu: NonNegNumber = 0.3
+    e_wall: Optional[Num(0.0, 1.0, lo_open=True)] = None
+    mu_wall: Optional[NonNegNumber] = None
+    youngs_modulus: Optional[Stress] = None
+    poisson_ratio: Optional[Num(0.0, 0.5, hi_open=True)] = None
+    steps_per_collision: Num(5.0) = 20.0
+
+    @model_validator(mode="after")
+    def _contact(self):
+        if self.contact == "linear" and self.k_n is None:
+            raise ValueError("linear contact needs k_n (e.g. \"1000 N/m\")")
+        return self
+
+
+class Physics(Base):
+    """What physics runs: ``solids_model``, ``drag``, ``effects`` and their parameters.
+    ``gravity`` is the magnitude along -z. ``kinetics`` keeps every rate constant in the plant
+    file (reaction name -> constants); ``mechanism`` names a Cantera YAML file for gas
+    reactions."""
+
+    solids_model: Literal["mppic", "cghs", "dem"] = "mppic"
+    drag: Drag = Field(default_factory=lambda: Drag(model="gidaspow"))
+    effects: list[str] = Field(default_factory=list)
+    mppic: MPPIC = Field(default_factory=MPPIC)
+    cghs: CGHS = Field(default_factory=CGHS)
+    dem: Optional[DEM] = None
+    gravity: Acceleration = 9.80665
+    kinetics: dict[str, dict[str, float | str]] = Field(default_factory=dict)
+    mechanism: Optional[str] = None
+
+    @field_validator("effects")
+    @classmethod
+    def _effects(cls, v):
+        bad = [e for e in v if e not in EFFECTS]
+        if bad:
+            raise ValueError(f"{', '.join(map(repr, bad))} is not a known effect (known: {', '.join(EFFECTS)})")
+        if len(set(v)) != len(v):
+            raise ValueError("lists an effect twice")
+        return v
+
+    @model_validator(mode="after")
+    def _dem(self):
+        if self.solids_model == "dem" and self.dem is None:
+            raise ValueError("solids_model dem needs a dem: section (k_n, e, mu, ...)")
+        return self
+
+
+# --------------------------------------------------------------------------- numerics
+def _cell_size(value: Any):
+    if isinstance(value, (list, tuple)):
+        if len(value) != 3:
+            raise ValueError("must be one length or three (x, y, z)")
+        return tuple(value)
+    return (value, value, value)
+
+
+class Numerics(Base):
+    """Grid, parcels, time stepping and output. ``cell_size`` is one length or [dx, dy, dz];
+    or give ``cells: [nx, ny, nz]`` to divide the vessel's bounding box into that many.
+    Parcels: exactly one of ``n_parcels`` (in the initial bed), ``parcel_weight`` (real
+    particles per parcel) or ``parcel_diameter`` (a parcel as a sphere of that diameter)."""
+
+    cell_size: Optional[tuple[PosLength, PosLength, PosLength]] = None
+    cells: Optional[tuple[PositiveInt, PositiveInt, PositiveInt]] = None
+    n_parcels: Optional[PositiveInt] = None
+    parcel_weight: Optional[Num(1.0)] = None
+    parcel_diameter: Optional[PosLength] = None
+    end_time: PosTime
+    averaging_start: Optional[Time] = None
+    dt_min: PosTime = 1e-7
+    dt_initial: PosTime = 1e-4
+    dt_max: PosTime = 1e-3
+    cfl: Num(0.0, 1.0, lo_open=True) = 0.5
+    parcel_travel_cells: Num(0.0, 1.0, lo_open=True) = 0.5
+    max_temperature_step: Optional[TempDiff] = None
+    pressure_tolerance: Num(0.0, 1e-2, lo_open=True, hi_open=True) = 1e-8
+    max_pressure_iterations: PositiveInt = 500
+    sort_interval_steps: PositiveInt = 50
+    output_interval: PosTime = 0.05
+    checkpoint_interval: Optional[PosTime] = None
+    seed: NonNegInt = 0
+
+    _cs = field_validator("cell_size", mode="before")(classmethod(lambda cls, v: _cell_size(v)))
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if (self.cell_size is None) == (self.cells is None):
+            raise ValueError("give exactly one of cell_size or cells")
+        given = [k for k in ("n_parcels", "parcel_weight", "parcel_diameter") if getattr(self, k) is not None]
+        if len(given) > 1:
+            raise ValueError(f"give one of n_parcels, parcel_weight, parcel_diameter (got {', '.join(given)})")
+        return self
+
+    @field_validator("averaging_start")
+    @classmethod
+    def _before_end(cls, v, info):
+        end = info.data.get("end_time")
+        if v is not None and end is not None and v >= end:
+            raise ValueError(f"must be before end_time ({end:g} s)")
+        return v
+
+    @field_validator("dt_max")
+    @classmethod
+    def _dt_order(cls, v, info):
+        lo, mid = info.data.get("dt_min"), info.data.get("dt_initial")
+        if lo is not None and mid is not None and not (lo <= mid <= v):
+            raise ValueError(f"time steps must satisfy dt_min <= dt_initial <= dt_max "
+                             f"(got {lo:g} s, {mid:g} s, {v:g} s)")
+        return v
+
+
+# --------------------------------------------------------------------------- plant
+class Source(Base):
+    """Where numbers come from: ``ref`` (a physics.md section or a citation), what it
+    ``covers``, and its ``basis``: measured, literature, representative or assumed."""
+
+    ref: str
+    covers: str
+    basis: Literal["measured", "literature", "representative", "assumed", "study_setup"]
+
+
+class Plant(Base):
+    name: Name
+    kind: Literal["fcc_regenerator", "bubbling_bed", "gasifier", "vortex_unit"]
+    description: str
+    extends: Optional[str] = None
+    sources: list[Source] = Field(default_factory=list)
+    vessel: Vessel
+    gas: Gas = Field(default_factory=Gas)
+    gas_inlets: list[GasInlet] = Field(default_factory=list)
+    solids_inlets: list[SolidsInlet] = Field(default_factory=list)
+    solids_outlets: list[SolidsOutlet] = Field(default_factory=list)
+    outlets: list[Outlet] = Field(default_factory=list)
+    materials: list[Material]
+    initial_bed: Optional[InitialBed] = None
+    physics: Physics = Field(default_factory=Physics)
+    numerics: Numerics
+
+    _raw: dict = PrivateAttr(default_factory=dict)
+    _source: Any = PrivateAttr(default=None)
+    _warnings: list = PrivateAttr(default_factory=list)
+    _overrides: dict = PrivateAttr(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _cells(self):
+        n = self.numerics
+        if n.cells is not None:
+            hx, hy = self.vessel.half_extents_xy()
+            ext = (2 * hx, 2 * hy, self.vessel.z_top - self.vessel.z_bottom)
+            n.cell_size = tuple(e / c for e, c in zip(ext, n.cells))
+        return self
+
+    @field_validator("description")
+    @classmethod
+    def _one_line(cls, v):
+        if "\n" in v.strip():
+            raise ValueError("must be one line")
+        return v.strip()
+
+    @property
+    def raw(self) -> dict:
+        """The plant file as resolved (extends merged, overrides applied), before validation."""
+        return self._raw
+
+    @property
+    def source(self):
+        """Path of the plant file."""
+        return self._source
+
+    @property
+    def warnings(self) -> list[str]:
+        return self._warnings
+
+    @property
+    def overrides(self) -> dict:
+        return self._overrides
+
+    def material(self, name: str) -> Material:
+        for m in self.materials:
+            if m.name == name:
+                return m
+        raise KeyError(name)
+
+    def gas_inlet(self, name: str) -> GasInlet:
+        for g in self.gas_inlets:
+            if g.name == name:
+                return g
+        raise KeyError(name)
