@@ -30,9 +30,10 @@ __all__ = ["Plant", "GasComposition", "GasInlet", "SolidsInlet", "SolidsOutlet",
 KINDS = ("fcc_regenerator", "bubbling_bed", "gasifier", "vortex_unit")
 
 # Drag laws of physics.md section 3 (solver.drag.MODELS implements them; optional variants too).
-DRAG_MODELS = ("wen_yu", "gidaspow", "gidaspow_blend", "syamlal_obrien", "bvk", "tgs", "tgs_mfix",
-               "tgs_openfoam", "tpkkv", "radl2014", "radl2014_cfdem", "sarkar2016", "gao2018",
-               "schiller_naumann", "stokes")
+# Kept equal to solver.drag.MODELS by tests/test_validation.py (validation imports no Taichi).
+DRAG_MODELS = ("wen_yu", "gidaspow", "syamlal_obrien", "bvk", "tgs", "tpkkv", "radl2014", "sarkar2016",
+               "gao2018", "schiller_naumann", "gidaspow_blend", "tgs_mfix", "tgs_openfoam", "radl2014_cfdem",
+               "of_ergun_wen_yu", "of_plessis_masliyah")
 # Effects the solver knows (architecture.md "Effects"); add a name here with its module.
 EFFECTS = ("heat_transfer", "species", "coke_combustion", "co_oxidation", "drying", "pyrolysis",
            "char_gasification", "gas_reactions", "wall_heat", "radiation", "conduction")

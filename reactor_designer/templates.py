@@ -64,10 +64,10 @@ class Problem:
     value: Any = _MISSING
 
     def __str__(self) -> str:
-        where = self.path or "(top level)"
+        where = f"{self.path}: " if self.path else ""
         if self.value is _MISSING:
-            return f"{self.file}: {where}: {self.why}"
-        return f"{self.file}: {where}: {format_value(self.value)} {self.why}"
+            return f"{self.file}: {where}{self.why}"
+        return f"{self.file}: {where}{format_value(self.value)} {self.why}"
 
 
 class PlantError(Exception):
@@ -164,8 +164,15 @@ def _is_named_list(*lists) -> bool:
     return bool(items) and all(isinstance(x, dict) and isinstance(x.get("name"), str) for x in items)
 
 
+# alternatives inside a mapping with this key (a location switching from disc to slot)
+ALTERNATIVES_IN = {
+    "location": (("azimuth", "side"), ("diameter", "width"), ("diameter", "depth"), ("diameter", "height")),
+}
+
+
 def _drop_alternatives(base: dict, keys: Iterable[str], path: tuple) -> None:
-    groups = ALTERNATIVES + ALTERNATIVES_AT.get(path[0] if path else "", ())
+    groups = (ALTERNATIVES + ALTERNATIVES_AT.get(path[0] if path else "", ())
+              + ALTERNATIVES_IN.get(path[-1] if path else "", ()))
     for k in keys:
         for g in groups:
             if k in g:
@@ -320,7 +327,7 @@ def apply_overrides(raw: dict, overrides: Mapping[str, Any], origins: dict | Non
         if leaf in node and isinstance(node[leaf], dict) and isinstance(value, dict):
             node[leaf] = merge(node[leaf], value, origins, "--set", path)
         else:
-            _drop_alternatives(node, [leaf], path)
+            _drop_alternatives(node, [leaf], path[:-1])
             node[leaf] = value
             _record(origins, path, value, "--set")
     if problems:
