@@ -27,6 +27,7 @@ gas_inlets:
     temperature: 20 degC
 
 materials:
+  - {name: glass_beads, remove: true}   # the template's beads
   - name: alumina
     density: 3387 kg/m^3
     size: {lognormal: {d50: 84.06 um, gsd: 1.3, bins: 7}}

@@ -31,6 +31,7 @@ outlets:
     pressure: 101.32 kPa
 
 materials:
+  - {name: glass_beads, remove: true}   # the template's beads
   - name: poppy_seeds
     density: 1000 kg/m^3
     size: {mono: 1.2 mm}

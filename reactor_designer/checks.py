@@ -174,6 +174,12 @@ def cross_check(plant, raw: dict | None = None):
             errors.append(("initial_bed.solids_fraction", f"is above close pack (physics.mppic.eps_cp = "
                                                           f"{plant.physics.mppic.eps_cp:g}); start a bed below it", RAW))
 
+    used = {si.material for si in plant.solids_inlets} | ({bed.material} if bed is not None else set())
+    for m in plant.materials:
+        if m.name not in used:
+            warnings.append((f"materials.{m.name}", "is not used by the initial bed or any solids inlet "
+                                                    "(drop an inherited one with {name: ..., remove: true})"))
+
     # ---- solids balance
     feeds = [s for s in plant.solids_inlets if s.enabled and s.mass_flow > 0]
     draws = [s for s in plant.solids_outlets if s.withdraws]
