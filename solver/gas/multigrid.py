@@ -5,7 +5,7 @@ count). The coarse operator is Galerkin, A_c = P^T A P with piecewise-constant P
 face coefficients are sums of the fine ones crossing the coarse face, the coarse diagonal
 is the aggregate's sum of fine diagonals less twice its internal couplings. Smoothing is
 damped Jacobi, the same number of sweeps before and after, and the coarsest level takes a
-fixed number of sweeps, so the preconditioner is a fixed symmetric positive operator and
+fixed number of symmetric Gauss-Seidel sweeps (serial, it is tiny), so the preconditioner is a fixed symmetric positive operator and
 CG remains valid. Works unchanged on masked (vessel-shaped) and periodic grids.
 """
 
@@ -30,7 +30,7 @@ class _Level:
 
 @ti.data_oriented
 class Multigrid:
-    def __init__(self, fields, psolver, nu: int = 2, omega: float = 0.7, coarse_sweeps: int = 30,
+    def __init__(self, fields, psolver, nu: int = 2, omega: float = 0.7, coarse_sweeps: int = 8,
                  min_cells: int = 64):
         self.f = fields
         self.ps = psolver
@@ -175,16 +175,33 @@ class Multigrid:
         for I in ti.grouped(src):
             dst[I] = src[I]
 
-    def _smooth(self, lv, sweeps, from_zero):
+    @ti.kernel
+    def _coarse_solve(self, lv: ti.template(), sweeps: ti.i32):
+        """Symmetric Gauss-Seidel sweeps from zero, serial (the coarsest level is tiny)."""
+        ti.loop_config(serialize=True)
+        for I in ti.grouped(lv.x):
+            lv.x[I] = 0.0
+        nx, ny, nz = ti.static(lv.shape)
+        ti.loop_config(serialize=True)
         for s in range(sweeps):
-            first = 1 if (from_zero and s == 0) else 0
-            self._jacobi_sweep(lv, lv.x, lv.t, first)
+            for ii in range(nx * ny * nz):
+                idx = ii if s % 2 == 0 else nx * ny * nz - 1 - ii
+                I = ti.Vector([idx // (ny * nz), (idx // nz) % ny, idx % nz])
+                lv.x[I] = (lv.b[I] + self._offdiag(lv, lv.x, I)) / lv.diag[I]
+
+    def _smooth(self, lv, sweeps, from_zero):
+        """Damped Jacobi, ping-ponging between x and t (an even count ends in x)."""
+        for s in range(sweeps):
+            src, dst = (lv.x, lv.t) if s % 2 == 0 else (lv.t, lv.x)
+            self._jacobi_sweep(lv, src, dst, 1 if (from_zero and s == 0) else 0)
+        if sweeps % 2 == 1:
             self._copy(lv.t, lv.x)
 
     def _cycle(self, lvl):
         lv = self.levels[lvl]
         if lvl == len(self.levels) - 1:
-            self._smooth(lv, self.coarse_sweeps, True)
+            # an even number of sweeps (forward then backward) keeps the operator symmetric
+            self._coarse_solve(lv, 2 * (self.coarse_sweeps // 2))
             return
         coarse = self.levels[lvl + 1]
         fx, fy, fz = self.factors[lvl]

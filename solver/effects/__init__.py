@@ -1,0 +1,75 @@
+"""Effects: physics beyond gas + parcels + drag, allocated and compiled only when listed.
+
+Each effect is a small class registered here that declares
+
+* ``name``: the string a scene lists in ``physics.effects``,
+* ``reads``: fields it needs from the model or from other effects (checked before anything
+  is allocated: a scene whose effect reads a field nobody provides is refused),
+* ``provides``: the fields it allocates (gas temperature, species mass fractions, ...),
+* slot methods the model calls in step order when present: ``after_gas(model, dt)``,
+  ``after_parcels(model, dt)``, and ``ledger(model)`` for its balance terms.
+
+``build_effects(scene, base_fields)`` returns the effect instances for a scene, in the
+order listed; ``Model.fields`` records every field allocated, so a test can show that a
+cold-flow scene allocates no temperature or species field and launches no effect kernel.
+The base model provides the hydrodynamic fields listed in ``BASE_FIELDS``.
+"""
+from ..scene import SceneError
+
+BASE_FIELDS = ("gas.p", "gas.rho", "gas.eps_g", "gas.u", "gas.k_drag", "parcels.x", "parcels.v", "parcels.d",
+               "parcels.w", "parcels.rho", "solids.eps_s", "solids.tau")
+
+REGISTRY: dict[str, type] = {}
+
+#: effects the roadmap names, with the issue that brings each (for clear refusals)
+PLANNED = {
+    "heat_transfer": "heat, species and solids flow-through (issue 7)",
+    "species": "heat, species and solids flow-through (issue 7)",
+    "coke_combustion": "the FCC regenerator (issue 8)",
+    "drying": "the biomass gasifier (issue 9)",
+    "pyrolysis": "the biomass gasifier (issue 9)",
+    "char_gasification": "the biomass gasifier (issue 9)",
+    "gas_reactions": "the biomass gasifier (issue 9)",
+    "wall_heat": "heat, species and solids flow-through (issue 7)",
+}
+
+
+class Effect:
+    """Base class: subclasses set ``name``, ``reads``, ``provides`` and allocate in ``__init__``."""
+
+    name = ""
+    reads: tuple[str, ...] = ()
+    provides: tuple[str, ...] = ()
+
+    def __init__(self, model):
+        self.model = model
+
+
+def register(cls):
+    REGISTRY[cls.name] = cls
+    return cls
+
+
+def check_effects(effects, base_fields=BASE_FIELDS) -> list:
+    """Resolve effect names to classes and check their inputs, before allocating anything."""
+    available = set(base_fields)
+    classes = []
+    for name in effects:
+        if name not in REGISTRY:
+            if name in PLANNED:
+                raise SceneError(f"physics.effects: {name!r} is not available in this version "
+                                 f"(it comes with {PLANNED[name]}); remove it to run cold flow")
+            raise SceneError(f"physics.effects: {name!r} is not a known effect "
+                             f"(known: {', '.join(sorted(set(REGISTRY) | set(PLANNED)))})")
+        cls = REGISTRY[name]
+        missing = [r for r in cls.reads if r not in available]
+        if missing:
+            raise SceneError(f"physics.effects: {name!r} reads {', '.join(missing)}, "
+                             "which no earlier effect provides (list the providing effect first)")
+        available.update(cls.provides)
+        classes.append(cls)
+    return classes
+
+
+def build_effects(model, effects):
+    return [cls(model) for cls in check_effects(effects)]

@@ -1,0 +1,209 @@
+"""Deposition of parcels to the grid and interpolation of grid fields to parcels.
+
+Shared by every solids model. Kernels:
+
+* ``deposit``: one pass over parcels. Trilinear weights to the eight surrounding cell
+  centres give the solids volume fraction and the implicit drag sums ``k_drag`` and
+  ``k_drag_us`` the gas needs; a weight that would fall on a cell outside the vessel is
+  folded back into the parcel's own cell (the mirror rule at a flat wall), so a uniform bed
+  deposits a uniform eps_s up to the walls and the deposited volume equals the parcels'
+  volume exactly. The same pass gathers per-cell (nearest-grid-point) statistics the
+  collision models need: volume-weighted mean velocity and its variance per direction,
+  the Sauter diameter and the parcel count.
+* ``face_data``: after the gas step, one f32 vector per face: gas velocity, pressure
+  gradient and solid-stress gradient along the face's axis, so that the parcel push
+  gathers all three in one trilinear pass per axis. At boundary faces the pressure
+  gradient is taken from the adjacent interior face (the gas momentum is not solved on
+  walls and inlets); the stress gradient is zero there (walls act by reflection).
+* ``interp_cell`` / ``interp_face`` (``ti.func``): trilinear interpolation with the same fold.
+
+Solids velocity statistics are volume-weighted (mass-weighted for a single density).
+"""
+import math
+
+import taichi as ti
+
+from .grid import INTERIOR, OUTLET
+
+f32, f64 = ti.f32, ti.f64
+
+
+@ti.data_oriented
+class Interphase:
+    def __init__(self, gas, parcels, eps_g_min: float = 0.2):
+        self.g = gas
+        self.pc = parcels
+        n = gas.shape
+        self.eps_g_min = float(eps_g_min)
+        self.eps_s = ti.field(f64, shape=n)
+        self.s_vol = ti.field(f64, shape=n)
+        self.s_vol_v = ti.Vector.field(3, f64, shape=n)
+        self.s_vol_v2 = ti.Vector.field(3, f64, shape=n)
+        self.s_wd2 = ti.field(f64, shape=n)
+        self.s_wd3 = ti.field(f64, shape=n)
+        self.count = ti.field(ti.i32, shape=n)
+        fshape = [tuple(n[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
+        self.face = [ti.Vector.field(3, f32, shape=fshape[a]) for a in range(3)]
+        self.inv_volume = 1.0 / gas.cell_volume
+
+    # ------------------------------------------------------------------ geometry helpers
+    @ti.func
+    def own_cell(self, x):
+        g = self.g
+        i = ti.Vector([0, 0, 0])
+        for b in ti.static(range(3)):
+            i[b] = ti.min(ti.max(ti.cast(ti.floor((x[b] - g.origin[b]) / g.h[b]), ti.i32), 0), g.shape[b] - 1)
+        return i
+
+    @ti.func
+    def corner_cell(self, x, own, c: ti.template()):
+        """Cell and trilinear weight of corner c (0..7) of the cell-centred stencil of x."""
+        g = self.g
+        J = ti.Vector([0, 0, 0])
+        wgt = 1.0
+        for b in ti.static(range(3)):
+            s = (x[b] - g.origin[b]) / g.h[b] - 0.5
+            i0 = ti.cast(ti.floor(s), ti.i32)
+            fr = s - i0
+            if ti.static((c >> b) & 1):
+                J[b] = i0 + 1
+                wgt *= fr
+            else:
+                J[b] = i0
+                wgt *= 1.0 - fr
+        K, inside = g.wrap_cell(J)
+        if not inside or g.fluid[K] == 0:
+            K = own
+        return K, wgt
+
+    @ti.func
+    def interp_cell(self, fld: ti.template(), x, own):
+        val = 0.0
+        for c in ti.static(range(8)):
+            J, wgt = self.corner_cell(x, own, c)
+            val += wgt * fld[J]
+        return val
+
+    @ti.func
+    def interp_face(self, a: ti.template(), x, own):
+        """Trilinear interpolation of ``face[a]`` (a 3-vector per face) to x."""
+        g = self.g
+        ea = ti.Vector([0, 0, 0])
+        ea[a] = 1
+        val = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+        for c in ti.static(range(8)):
+            J = ti.Vector([0, 0, 0])
+            wgt = 1.0
+            for b in ti.static(range(3)):
+                s = (x[b] - g.origin[b]) / g.h[b] - (0.0 if b == a else 0.5)
+                i0 = ti.cast(ti.floor(s), ti.i32)
+                fr = s - i0
+                if ti.static((c >> b) & 1):
+                    J[b] = i0 + 1
+                    wgt *= fr
+                else:
+                    J[b] = i0
+                    wgt *= 1.0 - fr
+            K, inside = g.wrap_face(a, J)
+            valid = inside
+            if inside:
+                valid = g.is_fluid(K - ea) == 1 or g.is_fluid(K) == 1
+            if not valid:
+                K = own if J[a] <= own[a] else own + ea
+            val += ti.cast(wgt, f32) * self.face[a][K]
+        return val
+
+    # ------------------------------------------------------------------ deposition
+    @ti.kernel
+    def _clear(self):
+        g = self.g
+        for I in ti.grouped(self.eps_s):
+            self.eps_s[I] = 0.0
+            g.k_drag[I] = 0.0
+            g.k_drag_us[I] = ti.Vector([0.0, 0.0, 0.0])
+            self.s_vol[I] = 0.0
+            self.s_vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
+            self.s_vol_v2[I] = ti.Vector([0.0, 0.0, 0.0])
+            self.s_wd2[I] = 0.0
+            self.s_wd3[I] = 0.0
+            self.count[I] = 0
+
+    @ti.kernel
+    def _deposit(self, n: ti.i32):
+        g = self.g
+        pc = self.pc
+        inv_v = ti.static(self.inv_volume)
+        for p in range(n):
+            if pc.cell[p] >= 0:
+                x = pc.x[p]
+                v = ti.cast(pc.v[p], f64)
+                d = ti.cast(pc.d[p], f64)
+                w = ti.cast(pc.w[p], f64)
+                vol = w * (math.pi / 6.0) * d * d * d
+                k = vol * ti.cast(pc.rho[p], f64) * ti.cast(pc.drag_rate[p], f64)
+                own = self.own_cell(x)
+                for c in ti.static(range(8)):
+                    J, wgt = self.corner_cell(x, own, c)
+                    self.eps_s[J] += vol * wgt * inv_v
+                    g.k_drag[J] += k * wgt * inv_v
+                    g.k_drag_us[J] += k * wgt * inv_v * v
+                self.s_vol[own] += vol
+                self.s_vol_v[own] += vol * v
+                self.s_vol_v2[own] += vol * v * v
+                self.s_wd2[own] += w * d * d
+                self.s_wd3[own] += w * d * d * d
+                self.count[own] += 1
+
+    @ti.kernel
+    def _finish_cells(self):
+        g = self.g
+        for I in ti.grouped(self.eps_s):
+            if g.fluid[I]:
+                g.eps_g[I] = ti.max(1.0 - self.eps_s[I], self.eps_g_min)
+            else:
+                g.eps_g[I] = 1.0
+
+    def deposit(self):
+        self._clear()
+        if self.pc.n:
+            self._deposit(self.pc.n)
+        self._finish_cells()
+
+    # ------------------------------------------------------------------ face data
+    @ti.kernel
+    def _face_data(self, a: ti.template(), tau: ti.template()):
+        g = self.g
+        h = ti.static(g.h[a])
+        for I in ti.grouped(self.face[a]):
+            ea = ti.Vector([0, 0, 0])
+            ea[a] = 1
+            kind = g.face_kind[a][I]
+            dp = 0.0
+            dtau = 0.0
+            if kind == INTERIOR:
+                L, _ = g.wrap_cell(I - ea)
+                R, _ = g.wrap_cell(I)
+                dp = (g.p[R] - g.p[L]) / h
+                dtau = (tau[R] - tau[L]) / h
+            elif g.is_fluid(I - ea) == 1 or g.is_fluid(I) == 1:
+                side = 1
+                C = I - ea
+                if g.is_fluid(I) == 1:
+                    side = -1
+                    C = I
+                C, _ = g.wrap_cell(C)
+                if kind == OUTLET:
+                    dp = ti.cast(side, f64) * (g.patch_pressure[g.face_patch[a][I]] - g.p[C]) / (0.5 * h)
+                else:
+                    # the interior face on the far side of the gas cell
+                    F = I + ea if side == -1 else I - ea
+                    Fw, inside = g.wrap_face(a, F)
+                    if inside and g.face_kind[a][Fw] == INTERIOR:
+                        L, _ = g.wrap_cell(Fw - ea)
+                        R, _ = g.wrap_cell(Fw)
+                        dp = (g.p[R] - g.p[L]) / h
+            self.face[a][I] = ti.Vector([g.u[a][I], dp, dtau], dt=f32)
+
+    def face_data(self, tau):
+        for a in range(3):
+            self._face_data(a, tau)

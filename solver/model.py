@@ -1,0 +1,292 @@
+"""The model: a scene's fields and kernels, advanced one step at a time.
+
+A step, in order (MP-PIC; architecture.md):
+
+1. deposit parcels to the grid: solids fraction, implicit drag sums, collision statistics;
+2. gas step: momentum predictor with implicit drag, pressure correction to the mass
+   tolerance, velocity and density update (``solver.gas``);
+3. solid stress on the grid, face data (gas velocity, pressure and stress gradients);
+4. parcels: semi-implicit drag, bounded stress correction, damping, move, walls, outlets;
+5. effects in their slots;
+6. ledgers and guards: gas mass, solids mass, NaN and overpacking checks; next dt.
+
+The model opens no file and keeps no clock beyond ``time_s``/``step_count``: the
+``Simulation`` owns stopping, schedules and writers.
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+import taichi as ti
+
+from . import effects as effects_mod
+from .gas import GasFields, GasSolver
+from .grid import INLET, OUTLET, build_geometry
+from .interphase import Interphase
+from .parcels import ParcelStore, seed_initial_beds
+from .scene import Scene, SceneError
+from .solids.mppic import MPPIC
+
+
+@dataclass
+class StepReport:
+    dt_s: float
+    gas_inflow_kg: float
+    gas_outflow_kg: float
+    gas_accumulation_kg: float
+    pressure_iterations: int
+    pressure_converged: bool
+    solids_out_kg: float
+    parcels_out: int
+    max_parcel_speed_m_s: float
+    max_parcel_travel_cells: float
+    max_gas_speed_m_s: float
+    finite: bool = True
+
+    @property
+    def gas_imbalance_kg(self) -> float:
+        return self.gas_inflow_kg - self.gas_outflow_kg - self.gas_accumulation_kg
+
+
+class Model:
+    """Gas + parcels + solids model + effects for one Scene (Taichi must be initialised)."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        effect_classes = effects_mod.check_effects(scene.physics.effects)   # refuse before allocating
+        if scene.physics.solids_model != "mppic":
+            raise SceneError(f"physics.solids_model: {scene.physics.solids_model!r} is not available in this "
+                             "version (mppic is; cghs and dem come with their issues)")
+        from . import drag
+        if scene.physics.drag.model not in drag.MODELS:
+            raise SceneError(f"physics.drag.model: {scene.physics.drag.model!r} is not one of {', '.join(drag.MODELS)}")
+        self.geometry = build_geometry(scene)
+        num = scene.numerics
+        self.gas = GasFields(scene, self.geometry)
+        self.gas_solver = GasSolver(self.gas, num.pressure_tolerance, num.max_pressure_iterations, "mg")
+        self.rng = np.random.default_rng(num.seed)
+        self._seed = seed_initial_beds(scene, self.geometry, self.rng)
+        n0 = 0 if self._seed is None else len(self._seed["d"])
+        capacity = max(16, int(np.ceil(n0 * num.parcel_capacity_factor)) + 16)
+        self.parcels = ParcelStore(capacity, scene.grid.shape, scene.grid.origin, scene.grid.cell_size)
+        self.interphase = Interphase(self.gas, self.parcels)
+        self.solids = MPPIC(scene, self.gas, self.parcels, self.interphase)
+        self.fields = {name: True for name in effects_mod.BASE_FIELDS}
+        self.effects = [cls(self) for cls in effect_classes]
+        for e in self.effects:
+            self.fields.update({name: True for name in e.provides})
+        self.time_s = 0.0
+        self.step_count = 0
+        self.dt_s = num.dt_initial_s
+        self.solids_out_kg = 0.0
+        self.parcels_out = 0
+        self.initial_solids_kg = 0.0
+        self._initialized = False
+
+    # ------------------------------------------------------------------ set-up
+    def _reference_pressure(self):
+        outs = [p for p in self.geometry.patches if p.kind == OUTLET]
+        if outs:
+            p = outs[0]
+            g = self.scene.grid
+            z = g.origin[2] + (p.faces[:, 2].mean() + (0 if p.axis == 2 else 0.5)) * g.cell_size[2]
+            return p.spec.pressure_Pa, float(z)
+        return self.scene.gas.pressure_Pa, float(self.scene.grid.upper[2])
+
+    def initialize(self):
+        """Seed the initial beds and set a hydrostatic gas that carries the bed's weight."""
+        if self._seed is not None:
+            s = self._seed
+            self.parcels.add(s["x"], s["v"], s["d"], s["rho"], s["w"])
+            self.parcels.compact_and_sort()
+        self.interphase.deposit()
+        self.gas.eps_g_prev.copy_from(self.gas.eps_g)
+        p_ref, z_ref = self._reference_pressure()
+        weight = self._solids_weight_per_height()
+        self.gas.set_pressure_column(self.gas.hydrostatic_profile(p_ref, z_ref, weight))
+        if self.parcels.n:
+            self.solids.prime_drag(self.parcels.n)
+            self.interphase.deposit()
+        self.initial_solids_kg = self.parcels.mass_kg()
+        self._initialized = True
+
+    def _solids_weight_per_height(self):
+        """Buoyant weight of the solids per unit height and unit area, per z layer (Pa/m)."""
+        es = self.interphase.eps_s.to_numpy()
+        fluid = self.geometry.fluid
+        n_layer = np.maximum(fluid.sum(axis=(0, 1)), 1)
+        es_layer = (es * fluid).sum(axis=(0, 1)) / n_layer
+        rho_p = self.scene.materials[0].density_kg_m3 if self.scene.materials else 0.0
+        return es_layer * rho_p * (-self.scene.physics.gravity[2])
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, dt: float) -> StepReport:
+        if not self._initialized:
+            self.initialize()
+        ip, gas = self.interphase, self.gas
+        ip.deposit()
+        led = self.gas_solver.step(dt)
+        gas.eps_g_prev.copy_from(gas.eps_g)
+        self.solids.compute_stress()
+        ip.face_data(self.solids.tau)
+        self.solids.removed_mass[None] = 0.0
+        self.solids.removed_count[None] = 0
+        self.solids.push(dt)
+        for e in self.effects:
+            if hasattr(e, "after_parcels"):
+                e.after_parcels(self, dt)
+        out_kg = float(self.solids.removed_mass[None])
+        out_n = int(self.solids.removed_count[None])
+        self.solids_out_kg += out_kg
+        self.parcels_out += out_n
+        self.step_count += 1
+        self.time_s += dt
+        if out_n or self.step_count % self.scene.numerics.sort_interval_steps == 0:
+            self.parcels.compact_and_sort()
+        vmax = self.gas_solver.max_velocity()
+        report = StepReport(dt, led.inflow_kg, led.outflow_kg, led.accumulation_kg, led.iterations, led.converged,
+                            out_kg, out_n, float(self.solids.max_speed[None]), float(self.solids.max_travel[None]),
+                            vmax, bool(np.isfinite(vmax) and np.isfinite(self.solids.max_speed[None])))
+        self.last_report = report
+        return report
+
+    def stable_dt(self, report: StepReport | None = None) -> float:
+        """Next dt from gas CFL and parcel travel (< travel limit of a cell), within the limits."""
+        num = self.scene.numerics
+        hmin = min(self.scene.grid.cell_size)
+        dt = min(num.dt_max_s, 1.2 * self.dt_s)
+        if report is not None:
+            if report.max_gas_speed_m_s > 0:
+                dt = min(dt, num.cfl * hmin / report.max_gas_speed_m_s)
+            if report.max_parcel_speed_m_s > 0:
+                dt = min(dt, num.parcel_travel_cells * hmin / report.max_parcel_speed_m_s)
+        self.dt_s = max(num.dt_min_s, dt)
+        return self.dt_s
+
+    # ------------------------------------------------------------------ diagnostics
+    def _mean_gas_density(self) -> float:
+        rho = self.gas.rho.to_numpy()
+        return float(rho[self.geometry.fluid].mean())
+
+    def _face_z(self, patch) -> float:
+        g = self.scene.grid
+        fz = patch.faces[:, 2].astype(float)
+        return float(g.origin[2] + (fz.mean() + (0.0 if patch.axis == 2 else 0.5)) * g.cell_size[2])
+
+    def pressure_drop_Pa(self) -> float:
+        """Area-averaged pressure at the gas inlet faces minus the outlet faces, less the gas head."""
+        ins = [p for p in self.geometry.patches if p.kind == INLET]
+        outs = [p for p in self.geometry.patches if p.kind == OUTLET]
+        if not ins or not outs:
+            return self.pressure_drop_rows_Pa()
+        p = self.gas.p.to_numpy()
+        g = self.scene.grid
+        pin, area_in, zin = 0.0, 0.0, 0.0
+        for patch in ins:
+            a = patch.axis
+            h = g.cell_size[a]
+            for f in patch.faces:
+                c = f.copy()
+                if patch.side == 1:
+                    c[a] -= 1
+                cell = tuple(c)
+                # linear extrapolation to the face with the gradient of the next interior face
+                nb = c.copy()
+                nb[a] += -patch.side
+                if 0 <= nb[a] < g.shape[a] and self.geometry.fluid[tuple(nb)]:
+                    grad = (p[cell] - p[tuple(nb)]) / h
+                else:
+                    grad = 0.0
+                pin += p[cell] + 0.5 * h * grad
+                area_in += 1
+            zin += self._face_z(patch) * len(patch.faces)
+        pin /= area_in
+        zin /= area_in
+        pout = sum(pt.spec.pressure_Pa * pt.area_m2 for pt in outs) / sum(pt.area_m2 for pt in outs)
+        zout = sum(self._face_z(pt) * pt.area_m2 for pt in outs) / sum(pt.area_m2 for pt in outs)
+        head = self._mean_gas_density() * (-self.scene.physics.gravity[2]) * (zout - zin)
+        return float(pin - pout - head)
+
+    def pressure_drop_rows_Pa(self) -> float:
+        """Mean pressure of the first row of gas cell centres minus the last, less the gas head."""
+        p = self.gas.p.to_numpy()
+        fluid = self.geometry.fluid
+        layers = np.where(fluid.any(axis=(0, 1)))[0]
+        k0, k1 = layers[0], layers[-1]
+        p0 = p[:, :, k0][fluid[:, :, k0]].mean()
+        p1 = p[:, :, k1][fluid[:, :, k1]].mean()
+        dz = (k1 - k0) * self.scene.grid.cell_size[2]
+        return float(p0 - p1 - self._mean_gas_density() * (-self.scene.physics.gravity[2]) * dz)
+
+    def axial_solids_fraction(self):
+        """(z of layer centres, layer-averaged solids fraction over gas cells)."""
+        es = self.interphase.eps_s.to_numpy()
+        fluid = self.geometry.fluid
+        n = np.maximum(fluid.sum(axis=(0, 1)), 1)
+        prof = (es * fluid).sum(axis=(0, 1)) / n
+        g = self.scene.grid
+        z = g.origin[2] + (np.arange(g.shape[2]) + 0.5) * g.cell_size[2]
+        return z, prof
+
+    def bed_height_m(self, profile=None) -> float:
+        """Dense-bed level: where the layer solids fraction falls below half the dense-bed value.
+
+        The dense-bed value is the mean solids fraction of the layers that hold the lowest
+        half of the solids; the crossing is interpolated linearly between layers.
+        """
+        z, es = profile if profile is not None else self.axial_solids_fraction()
+        if es.sum() <= 0:
+            return 0.0
+        cum = np.cumsum(es) / es.sum()
+        dense = es[: max(1, int(np.searchsorted(cum, 0.5)) + 1)]
+        ref = 0.5 * dense.mean()
+        k_start = int(np.argmax(es >= ref))
+        for k in range(k_start, len(es) - 1):
+            if es[k] >= ref > es[k + 1]:
+                return float(z[k] + (es[k] - ref) / (es[k] - es[k + 1]) * (z[k + 1] - z[k]))
+        return float(z[-1])
+
+    def solids_inventory_kg(self) -> float:
+        return self.parcels.mass_kg()
+
+    def max_cell_solids_fraction(self, quantile: float = 0.999) -> float:
+        es = self.interphase.eps_s.to_numpy()[self.geometry.fluid]
+        return float(np.quantile(es, quantile))
+
+    # ------------------------------------------------------------------ state
+    def state(self) -> dict:
+        """Everything needed to continue: arrays and scalars (for checkpoints)."""
+        g = self.gas
+        st = {"gas/p": g.p.to_numpy(), "gas/rho": g.rho.to_numpy(), "gas/eps_g_prev": g.eps_g_prev.to_numpy()}
+        for a in range(3):
+            st[f"gas/u{a}"] = g.u[a].to_numpy()
+        for k, v in self.parcels.to_numpy().items():
+            st[f"parcels/{k}"] = v
+        st["clock/time_s"] = np.float64(self.time_s)
+        st["clock/step"] = np.int64(self.step_count)
+        st["clock/dt_s"] = np.float64(self.dt_s)
+        st["ledger/solids_out_kg"] = np.float64(self.solids_out_kg)
+        st["ledger/parcels_out"] = np.int64(self.parcels_out)
+        st["ledger/initial_solids_kg"] = np.float64(self.initial_solids_kg)
+        for e in self.effects:
+            if hasattr(e, "state"):
+                st.update({f"effects/{e.name}/{k}": v for k, v in e.state().items()})
+        return st
+
+    def load_state(self, st: dict):
+        g = self.gas
+        g.p.from_numpy(st["gas/p"])
+        g.rho.from_numpy(st["gas/rho"])
+        g.eps_g_prev.from_numpy(st["gas/eps_g_prev"])
+        for a in range(3):
+            g.u[a].from_numpy(st[f"gas/u{a}"])
+        self.parcels.from_numpy({k: st[f"parcels/{k}"] for k in ("x", "v", "d", "rho", "w", "drag_rate")})
+        self.time_s = float(st["clock/time_s"])
+        self.step_count = int(st["clock/step"])
+        self.dt_s = float(st["clock/dt_s"])
+        self.solids_out_kg = float(st["ledger/solids_out_kg"])
+        self.parcels_out = int(st["ledger/parcels_out"])
+        self.initial_solids_kg = float(st["ledger/initial_solids_kg"])
+        for e in self.effects:
+            if hasattr(e, "load_state"):
+                e.load_state({k.split("/", 2)[2]: v for k, v in st.items() if k.startswith(f"effects/{e.name}/")})
+        self._initialized = True

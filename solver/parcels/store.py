@@ -1,0 +1,184 @@
+"""Structure-of-arrays parcel storage with spare capacity, compaction and sort by cell.
+
+Per parcel (bytes): position f64 x3 (24; f32 would resolve only 2 um in a 16 m vessel),
+velocity f32 x3 (12), diameter, density, weight (real particles per parcel) and the last
+linearised drag rate D_p = beta / (eps_s rho_p) in f32 (16), cell index i32 (4): 56 bytes,
+plus 44 bytes of sort buffers = 100 bytes. Active parcels occupy ``[0, n)``; a removed
+parcel gets ``cell = -1`` and is dropped by the next ``compact_and_sort``.
+
+The counting sort (by linear cell index) keeps parcels of a cell contiguous in memory, so
+the deposition and interpolation kernels touch the grid with locality.
+"""
+import numpy as np
+import taichi as ti
+
+f32, f64 = ti.f32, ti.f64
+
+
+@ti.data_oriented
+class ParcelStore:
+    def __init__(self, capacity: int, grid_shape, origin, cell_size):
+        self.capacity = int(max(1, capacity))
+        self.n = 0
+        self.grid_shape = tuple(int(s) for s in grid_shape)
+        self.origin = tuple(float(o) for o in origin)
+        self.h = tuple(float(x) for x in cell_size)
+        n_cells = self.grid_shape[0] * self.grid_shape[1] * self.grid_shape[2]
+        cap = self.capacity
+        self.x = ti.Vector.field(3, f64, shape=cap)
+        self.v = ti.Vector.field(3, f32, shape=cap)
+        self.d = ti.field(f32, shape=cap)
+        self.rho = ti.field(f32, shape=cap)
+        self.w = ti.field(f32, shape=cap)
+        self.drag_rate = ti.field(f32, shape=cap)
+        self.cell = ti.field(ti.i32, shape=cap)
+        # sort buffers
+        self._perm = ti.field(ti.i32, shape=cap)
+        self._tmp_v64 = ti.Vector.field(3, f64, shape=cap)
+        self._tmp_v32 = ti.Vector.field(3, f32, shape=cap)
+        self._tmp_s32 = ti.field(f32, shape=cap)
+        self._count = ti.field(ti.i32, shape=n_cells + 1)
+        self._n_field = ti.field(ti.i32, shape=())
+
+    # ------------------------------------------------------------------ host side
+    def add(self, x, v, d, rho, w):
+        """Append parcels from NumPy arrays (set-up and inflow; not per step)."""
+        k = len(d)
+        if self.n + k > self.capacity:
+            raise RuntimeError(f"parcel capacity {self.capacity} exceeded (need {self.n + k}); "
+                               "raise numerics.parcel_capacity_factor")
+        sl = slice(self.n, self.n + k)
+        for fld, arr, dt in ((self.x, x, np.float64), (self.v, v, np.float32)):
+            full = fld.to_numpy()
+            full[sl] = np.asarray(arr, dt).reshape(k, 3)
+            fld.from_numpy(full)
+        for fld, arr in ((self.d, d), (self.rho, rho), (self.w, w)):
+            full = fld.to_numpy()
+            full[sl] = np.asarray(arr, np.float32)
+            fld.from_numpy(full)
+        self.n += k
+        self.update_cells()
+
+    def to_numpy(self) -> dict:
+        n = self.n
+        return {"x": self.x.to_numpy()[:n], "v": self.v.to_numpy()[:n], "d": self.d.to_numpy()[:n],
+                "rho": self.rho.to_numpy()[:n], "w": self.w.to_numpy()[:n],
+                "drag_rate": self.drag_rate.to_numpy()[:n]}
+
+    def from_numpy(self, data: dict):
+        n = len(data["d"])
+        if n > self.capacity:
+            raise RuntimeError(f"checkpoint holds {n} parcels, capacity is {self.capacity}")
+        for name in ("x", "v", "d", "rho", "w", "drag_rate"):
+            fld = getattr(self, name)
+            full = fld.to_numpy()
+            full[:n] = data[name]
+            fld.from_numpy(full)
+        self.n = n
+        self.update_cells()
+
+    def memory_bytes(self) -> int:
+        return self.capacity * 100
+
+    # ------------------------------------------------------------------ kernels
+    @ti.func
+    def cell_of(self, x):
+        """Linear index of the cell holding x (clamped to the grid)."""
+        i = ti.Vector([0, 0, 0])
+        for b in ti.static(range(3)):
+            i[b] = ti.min(ti.max(ti.cast(ti.floor((x[b] - self.origin[b]) / self.h[b]), ti.i32), 0),
+                          self.grid_shape[b] - 1)
+        return (i[0] * self.grid_shape[1] + i[1]) * self.grid_shape[2] + i[2]
+
+    @ti.kernel
+    def _update_cells(self, n: ti.i32):
+        for p in range(n):
+            if self.cell[p] >= 0:
+                self.cell[p] = self.cell_of(self.x[p])
+
+    def update_cells(self):
+        self._mark_alive(self.n)
+        self._update_cells(self.n)
+
+    @ti.kernel
+    def _mark_alive(self, n: ti.i32):
+        for p in range(n):
+            self.cell[p] = 0
+
+    @ti.kernel
+    def _count_cells(self, n: ti.i32):
+        for c in self._count:
+            self._count[c] = 0
+        for p in range(n):
+            c = self.cell[p]
+            if c >= 0:
+                ti.atomic_add(self._count[c + 1], 1)
+
+    @ti.kernel
+    def _prefix_sum(self) -> ti.i32:
+        ti.loop_config(serialize=True)
+        for c in range(1, self._count.shape[0]):
+            self._count[c] += self._count[c - 1]
+        return self._count[self._count.shape[0] - 1]
+
+    @ti.kernel
+    def _scatter(self, n: ti.i32):
+        # one thread per parcel claims a slot in its cell's range (order within a cell is
+        # arbitrary on several threads; serialised when the run asks for determinism)
+        for p in range(n):
+            c = self.cell[p]
+            if c >= 0:
+                slot = ti.atomic_add(self._count[c], 1)
+                self._perm[slot] = p
+
+    @ti.kernel
+    def _gather_v64(self, src: ti.template(), m: ti.i32):
+        for k in range(m):
+            self._tmp_v64[k] = src[self._perm[k]]
+        for k in range(m):
+            src[k] = self._tmp_v64[k]
+
+    @ti.kernel
+    def _gather_v32(self, src: ti.template(), m: ti.i32):
+        for k in range(m):
+            self._tmp_v32[k] = src[self._perm[k]]
+        for k in range(m):
+            src[k] = self._tmp_v32[k]
+
+    @ti.kernel
+    def _gather_s32(self, src: ti.template(), m: ti.i32):
+        for k in range(m):
+            self._tmp_s32[k] = src[self._perm[k]]
+        for k in range(m):
+            src[k] = self._tmp_s32[k]
+
+    @ti.kernel
+    def _shift_counts(self):
+        # after the prefix sum, _count[c] is the start of cell c's range
+        pass
+
+    def compact_and_sort(self):
+        """Drop removed parcels and order the rest by cell (counting sort)."""
+        n = self.n
+        if n == 0:
+            return
+        self._count_cells(n)
+        m = int(self._prefix_sum())
+        self._scatter(n)
+        self._gather_v64(self.x, m)
+        self._gather_v32(self.v, m)
+        for fld in (self.d, self.rho, self.w, self.drag_rate):
+            self._gather_s32(fld, m)
+        self.n = m
+        self._update_cells(m)
+
+    @ti.kernel
+    def total_mass(self, n: ti.i32) -> ti.f64:
+        s = 0.0
+        for p in range(n):
+            if self.cell[p] >= 0:
+                s += ti.cast(self.w[p], f64) * ti.cast(self.rho[p], f64) * (np.pi / 6.0) * ti.cast(self.d[p], f64) ** 3
+        return s
+
+    def mass_kg(self) -> float:
+        return float(self.total_mass(self.n)) if self.n else 0.0

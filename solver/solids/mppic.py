@@ -1,0 +1,233 @@
+"""MP-PIC solids model (Snider 2001; Andrews & O'Rourke 1996; O'Rourke & Snider 2010, 2012).
+
+Per parcel, each step, after the gas step:
+
+1. Gas velocity, gas volume fraction, pressure gradient and solid-stress gradient are
+   interpolated to the parcel (trilinear, ``interphase``).
+2. Drag, semi-implicit: ``u~ = (u + dt (D u_g + g - grad p / rho_p)) / (1 + dt D)`` with
+   ``D = beta / (eps_s rho_p)`` from the scene's drag law, eps_s capped below close pack.
+   D is kept for the next step's deposition, where the gas sees it implicitly.
+3. Solid stress (Harris & Crighton 1994) ``tau = P_s eps_s^b / max(eps_cp - eps_s,
+   eps_reg (1 - eps_s))`` acts through a bounded velocity correction instead of a force, so
+   no time step follows from its singular wave speed (Snider 2001, eqs. 39-41): per
+   direction the stress-driven change ``du = -dt dtau/dx / (rho_p eps_s (1 + dt D))`` is
+   applied only toward lower stress and limited to ``(1 + e)`` times the parcel's slip
+   against the local mean solids velocity, ``e`` the correction restitution.
+4. Collision damping (O'Rourke & Snider 2010, eq. 48): relaxation toward the local mean
+   solids velocity at the rate
+   ``1/tau_D = 16/sqrt(3 pi) eps_s sigma / r_32 g_0 eta (1 - eta)``,
+   ``eta = (1 + e)/2``, ``g_0 = eps_cp / (eps_cp - eps_s)`` (capped at 100), sigma the
+   per-direction velocity spread, r_32 the Sauter radius; implicit, so stable at any dt.
+5. Return to isotropy (O'Rourke & Snider 2012): the velocity fluctuation of each direction
+   relaxes toward the cell's mean variance at the same collision rate (the total
+   fluctuation energy of the cell is kept).
+6. Move (positions in f64), reflect at walls with the wall restitution (normal component),
+   wrap periodic axes, remove parcels crossing an outlet face (counted with their mass).
+
+All collision-model inputs are per-cell statistics from the deposition pass.
+"""
+import math
+
+import taichi as ti
+
+from .. import drag
+from ..grid import INTERIOR, OUTLET
+
+f32, f64 = ti.f32, ti.f64
+
+
+@ti.data_oriented
+class MPPIC:
+    name = "mppic"
+
+    def __init__(self, scene, gas, parcels, interphase):
+        self.scene = scene
+        self.g = gas
+        self.pc = parcels
+        self.ip = interphase
+        prm = scene.physics.mppic
+        self.P_s = float(prm.P_s_Pa)
+        self.b = float(prm.b_exponent)
+        self.eps_cp = float(prm.eps_cp)
+        self.eps_reg = float(prm.eps_reg)
+        self.e_corr = float(prm.e_correction)
+        self.e_wall = float(prm.e_wall)
+        self.damping = bool(prm.damping)
+        self.isotropy = bool(prm.isotropy)
+        spec = scene.physics.drag
+        self.drag_model = spec.model
+        self.beta = drag.beta_func(spec.model)
+        self.filter_size = float(spec.params.get("filter_size_m", gas.cell_volume ** (1.0 / 3.0)))
+        mats = scene.materials
+        self.sphericity = float(mats[0].sphericity) if mats else 1.0
+        self.tau = ti.field(f64, shape=gas.shape)
+        self.removed_mass = ti.field(f64, shape=())
+        self.removed_count = ti.field(ti.i32, shape=())
+        self.max_speed = ti.field(f64, shape=())
+        self.max_travel = ti.field(f64, shape=())
+
+    # ------------------------------------------------------------------ grid-side
+    @ti.kernel
+    def compute_stress(self):
+        ip = self.ip
+        for I in ti.grouped(self.tau):
+            es = ip.eps_s[I]
+            self.tau[I] = self.P_s * es ** self.b / ti.max(self.eps_cp - es, self.eps_reg * (1.0 - es))
+
+    # ------------------------------------------------------------------ parcel push
+    @ti.func
+    def _move_with_walls(self, p, x_old, x_new, v):
+        """Reflect at walls, wrap periodic axes, flag outlet crossings. Returns (x, v, left)."""
+        g = self.g
+        pc = self.pc
+        left = 0
+        x = x_new
+        own = self.ip.own_cell(x_old)
+        for a in ti.static(range(3)):
+            ea = ti.Vector([0, 0, 0])
+            ea[a] = 1
+            lo = g.origin[a]
+            L = g.h[a] * g.shape[a]
+            s = ti.cast(ti.floor((x[a] - lo) / g.h[a]), ti.i32)
+            if s != own[a]:
+                # crossed the face between own[a] and s (at most one cell per step)
+                step = 1 if s > own[a] else -1
+                F = own + ea if step == 1 else own
+                Fw, inside = g.wrap_face(a, F)
+                kind = g.face_kind[a][Fw]
+                if kind == INTERIOR:
+                    if ti.static(g.periodic[a]):
+                        if x[a] < lo:
+                            x[a] += L
+                        elif x[a] >= lo + L:
+                            x[a] -= L
+                elif kind == OUTLET:
+                    left = 1
+                else:
+                    face_pos = lo + ti.cast(F[a], f64) * g.h[a]
+                    x[a] = 2.0 * face_pos - x[a]
+                    v[a] = -ti.cast(self.e_wall, f32) * v[a]
+        if left == 0:
+            # a corner crossing can still land outside the gas space: stay, stop
+            c = self.ip.own_cell(x)
+            Cw, inside = g.wrap_cell(c)
+            if g.fluid[Cw] == 0 or not inside:
+                x = x_old
+                v = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+        return x, v, left
+
+    @ti.kernel
+    def _push(self, n: ti.i32, dt: ti.f64):
+        g = self.g
+        pc = self.pc
+        ip = self.ip
+        grav = ti.Vector([g.gravity[0], g.gravity[1], g.gravity[2]], dt=f32)
+        mu = ti.cast(g.mu, f32)
+        dtf = ti.cast(dt, f32)
+        eps_cp = ti.cast(self.eps_cp, f32)
+        enp1 = ti.cast(1.0 + self.e_corr, f32)
+        eta = (1.0 + self.e_corr) * 0.5
+        damp_fac = ti.cast(16.0 / math.sqrt(3.0 * math.pi) * eta * (1.0 - eta), f32)
+        hmin = ti.min(g.h[0], ti.min(g.h[1], g.h[2]))
+        for p in range(n):
+            if pc.cell[p] >= 0:
+                x = pc.x[p]
+                v = pc.v[p]
+                d = pc.d[p]
+                rp = pc.rho[p]
+                own = ip.own_cell(x)
+                ug = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+                gp = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+                gt = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+                for a in ti.static(range(3)):
+                    fa = ip.interp_face(a, x, own)
+                    ug[a] = fa[0]
+                    gp[a] = fa[1]
+                    gt[a] = fa[2]
+                eg = ti.cast(ip.interp_cell(g.eps_g, x, own), f32)
+                eg_d = ti.min(ti.max(eg, 1.0 - eps_cp), ti.cast(1.0 - 1e-7, f32))
+                es_d = 1.0 - eg_d
+                rg = ti.cast(g.rho[own], f32)
+                slip = (ug - v).norm()
+                beta = ti.static(self.beta)(eg_d, slip, d, rg, mu, rp, ti.cast(self.filter_size, f32),
+                                            ti.cast(self.sphericity, f32))
+                D = beta / (es_d * rp)
+                acc = grav - gp / rp
+                vt = (v + dtf * (D * ug + acc)) / (1.0 + dtf * D)
+                # bounded stress-driven correction (Snider 2001, eqs. 39-41)
+                es_c = ti.cast(ip.eps_s[own], f32)
+                vol_c = ip.s_vol[own]
+                us = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+                if vol_c > 0.0:
+                    us = ti.cast(ip.s_vol_v[own] / vol_c, f32)
+                if es_c > 1e-8:
+                    du = -dtf * gt / (rp * es_c * (1.0 + dtf * D))
+                    sv = us - vt
+                    for a in ti.static(range(3)):
+                        corr = 0.0
+                        if gt[a] <= 0.0:
+                            corr = ti.max(ti.min(du[a], enp1 * sv[a]), 0.0)
+                        else:
+                            corr = ti.min(ti.max(du[a], enp1 * sv[a]), 0.0)
+                        vt[a] += corr
+                # collision damping and return to isotropy
+                if ti.static(self.damping):
+                    cnt = ip.count[own]
+                    if cnt > 1:
+                        mean_v2 = ti.cast(ip.s_vol_v2[own] / vol_c, f32)
+                        var = ti.max(mean_v2 - us * us, 0.0)
+                        r32 = ti.cast(0.5 * ip.s_wd3[own] / ip.s_wd2[own], f32)
+                        g0 = eps_cp / ti.max(eps_cp - es_c, 0.01 * eps_cp)
+                        if g0 < 1.0:
+                            g0 = 1.0
+                        for a in ti.static(range(3)):
+                            rate = damp_fac * es_c * ti.sqrt(var[a]) / r32 * g0
+                            r = 0.5 * dtf * rate
+                            vt[a] = (vt[a] + r * us[a]) / (1.0 + r)
+                        if ti.static(self.isotropy):
+                            vbar = (var[0] + var[1] + var[2]) / 3.0
+                            rate_m = damp_fac * es_c * ti.sqrt(vbar) / r32 * g0
+                            fblend = ti.min(dtf * rate_m, 1.0)
+                            for a in ti.static(range(3)):
+                                if var[a] > 1e-12:
+                                    scale = ti.sqrt(((1.0 - fblend) * var[a] + fblend * vbar) / var[a])
+                                    vt[a] = us[a] + (vt[a] - us[a]) * scale
+                pc.drag_rate[p] = D
+                x_new = x + ti.cast(vt, f64) * dt
+                xw, vw, left = self._move_with_walls(p, x, x_new, vt)
+                if left == 1:
+                    pc.cell[p] = -1
+                    self.removed_mass[None] += ti.cast(pc.w[p], f64) * ti.cast(rp, f64) * (math.pi / 6.0) * ti.cast(d, f64) ** 3
+                    self.removed_count[None] += 1
+                else:
+                    pc.x[p] = xw
+                    pc.v[p] = vw
+                    pc.cell[p] = pc.cell_of(xw)
+                    sp = ti.cast(vw.norm(), f64)
+                    ti.atomic_max(self.max_speed[None], sp)
+                    ti.atomic_max(self.max_travel[None], sp * dt / hmin)
+
+    def push(self, dt: float):
+        self.max_speed[None] = 0.0
+        self.max_travel[None] = 0.0
+        if self.pc.n:
+            self._push(self.pc.n, dt)
+
+    @ti.kernel
+    def prime_drag(self, n: ti.i32):
+        """D_p for the first step (before any push): from the initial gas state."""
+        g = self.g
+        pc = self.pc
+        ip = self.ip
+        mu = ti.cast(g.mu, f32)
+        eps_cp = ti.cast(self.eps_cp, f32)
+        for p in range(n):
+            if pc.cell[p] >= 0:
+                x = pc.x[p]
+                own = ip.own_cell(x)
+                eg = ti.cast(ip.interp_cell(g.eps_g, x, own), f32)
+                eg_d = ti.min(ti.max(eg, 1.0 - eps_cp), ti.cast(1.0 - 1e-7, f32))
+                slip = ti.max(pc.v[p].norm(), 1e-6)
+                beta = ti.static(self.beta)(eg_d, slip, pc.d[p], ti.cast(g.rho[own], f32), mu, pc.rho[p],
+                                            ti.cast(self.filter_size, f32), ti.cast(self.sphericity, f32))
+                pc.drag_rate[p] = beta / ((1.0 - eg_d) * pc.rho[p])
