@@ -174,6 +174,14 @@ def cross_check(plant, raw: dict | None = None):
             errors.append(("initial_bed.solids_fraction", f"is above close pack (physics.mppic.eps_cp = "
                                                           f"{plant.physics.mppic.eps_cp:g}); start a bed below it", RAW))
 
+    t_lo, t_hi = 200.0, 3500.0  # range of the gas data (Cantera gri30 NASA polynomials)
+    temps = [(f"gas_inlets.{g.name}.temperature", g.temperature) for g in plant.gas_inlets]
+    temps += [("gas.temperature", plant.gas.temperature)] if plant.gas.temperature is not None else []
+    temps += [("initial_bed.temperature", plant.initial_bed.temperature)] if plant.initial_bed is not None else []
+    for path, t in temps:
+        if not (t_lo <= t <= t_hi):
+            warnings.append((path, f"{t:g} K lies outside {t_lo:g} K to {t_hi:g} K, the range of the gas property data"))
+
     used = {si.material for si in plant.solids_inlets} | ({bed.material} if bed is not None else set())
     for m in plant.materials:
         if m.name not in used:

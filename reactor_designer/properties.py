@@ -63,7 +63,7 @@ def density(mass_fractions: Mapping[str, float], temperature_K: float, pressure_
 
 def viscosity(mass_fractions: Mapping[str, float], temperature_K: float, pressure_Pa: float = 101325.0) -> float:
     """Mixture-averaged dynamic viscosity (Pa s) from Cantera gri30."""
-    return _viscosity(_key(mass_fractions), round(float(temperature_K), 6), round(float(pressure_Pa), 3))
+    return _viscosity(_key(mass_fractions), float(temperature_K), float(pressure_Pa))
 
 
 @lru_cache(maxsize=1024)

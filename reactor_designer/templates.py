@@ -324,7 +324,8 @@ def apply_overrides(raw: dict, overrides: Mapping[str, Any], origins: dict | Non
         if not isinstance(node, dict):
             problems.append(Problem("--set", str(key), "does not lead into a mapping"))
             continue
-        if leaf in node and isinstance(node[leaf], dict) and isinstance(value, dict):
+        if leaf in node and ((isinstance(node[leaf], dict) and isinstance(value, dict)) or (
+                isinstance(node[leaf], list) and isinstance(value, list) and _is_named_list(node[leaf], value))):
             node[leaf] = merge(node[leaf], value, origins, "--set", path)
         else:
             _drop_alternatives(node, [leaf], path[:-1])
@@ -349,6 +350,8 @@ def _named_path(raw: Any, loc: tuple) -> tuple[str, ...]:
     """Pydantic's loc (list indices) -> dotted names (list items by ``name``)."""
     out, node = [], raw
     for el in loc:
+        if isinstance(el, int) and node is not None and not isinstance(node, list):
+            continue  # a scalar the schema spreads over a tuple (cell_size: 1 cm)
         if isinstance(el, int) and isinstance(node, list) and 0 <= el < len(node):
             item = node[el]
             out.append(item["name"] if isinstance(item, dict) and isinstance(item.get("name"), str) else str(el))
