@@ -11,17 +11,14 @@ from __future__ import annotations
 import math
 from typing import Any, Literal, Optional
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
+from pydantic import Field, PrivateAttr, model_validator
 
+from .schema_base import Base as _Base
 from .quantities import Angle, Coord, HeatFlux, Length, Name, PosLength, PositiveInt, Temperature
 
 __all__ = ["Location", "Section", "Internal", "Walls", "Vessel", "SIDES"]
 
 SIDES = {"x+": 0.0, "y+": 90.0, "x-": 180.0, "y-": 270.0}
-
-
-class _Base(BaseModel):
-    model_config = ConfigDict(extra="forbid", populate_by_name=True)
 
 
 def _given(model, keys) -> list[str]:

@@ -1,7 +1,6 @@
 """Validation: PlantError problems, merge rules, cross-checks, and random mutations of the
 shipped plant files that must never end in a traceback."""
 import copy
-import math
 import re
 
 import pytest
@@ -183,6 +182,12 @@ def test_schema_drag_models_are_the_solvers():
     drag = pytest.importorskip("solver.drag")
     from reactor_designer.schema import DRAG_MODELS
     assert set(DRAG_MODELS) == set(drag.MODELS)
+
+
+def test_schema_effects_are_the_solvers():
+    effects = pytest.importorskip("solver.effects")
+    from reactor_designer.schema import EFFECTS
+    assert set(EFFECTS) == set(effects.REGISTRY) | set(getattr(effects, "PLANNED", {}))
 
 
 # --------------------------------------------------------------------------- mutations
