@@ -26,7 +26,7 @@ from . import properties
 from .checks import bed_mass, bed_span, parcel_weight
 from .templates import PlantError, Problem, _display
 
-__all__ = ["build_scene", "gas_inlet_mass_flow", "inlet_pressure", "grid_of"]
+__all__ = ["build_scene", "scene_extras", "gas_inlet_mass_flow", "inlet_pressure", "grid_of"]
 
 
 def _scene():
@@ -234,3 +234,29 @@ def build_scene(plant):
         text = str(exc)
         path, _, why = text.partition(": ")
         raise PlantError([Problem(disp, path if why else "", why or text)]) from None
+
+
+def scene_extras(plant) -> dict:
+    """What the plant says that ``solver.scene.Scene`` has no field for yet, in SI, keyed by
+    the part it belongs to (walls, CGHS and DEM parameters, kinetics, jet directions, level
+    control targets, initial solids composition, ...). The solver can read these until the
+    Scene grows the fields."""
+    ph, n, b = plant.physics, plant.numerics, plant.initial_bed
+    return {
+        "walls": plant.vessel.walls.model_dump(),
+        "cghs": ph.cghs.model_dump(),
+        "dem": ph.dem.model_dump() if ph.dem is not None else None,
+        "kinetics": {k: dict(v) for k, v in ph.kinetics.items()},
+        "mechanism": ph.mechanism,
+        "gas_inlet_jets": {g.name: {"count": g.location.count, "angle_to_tangent_rad": g.location.angle_to_tangent,
+                                    "port_area_m2": g.location.port_area}
+                           for g in plant.gas_inlets if g.enabled and g.location.at == "wall"},
+        "level_control_target_kg": {s.name: (s.target_inventory if s.target_inventory is not None else bed_mass(plant))
+                                    for s in plant.solids_outlets if s.enabled and s.mode == "level_control"},
+        "initial_bed_composition": dict(b.composition) if b is not None and b.composition is not None else {},
+        "materials": {m.name: {"youngs_modulus_Pa": m.youngs_modulus, "poisson_ratio": m.poisson_ratio,
+                               "species": {k: v.model_dump() for k, v in m.species.items()}}
+                      for m in plant.materials},
+        "max_temperature_step_K": n.max_temperature_step,
+        "declared_inlet_pressures_Pa": {g.name: g.pressure for g in plant.gas_inlets if g.pressure is not None},
+    }

@@ -4,6 +4,7 @@ import math
 import pytest
 
 import reactor_designer as rd
+import reactor_designer.build  # noqa: F401
 from reactor_designer import properties
 from reactor_designer.templates import PLANTS_DIR, TEMPLATES_DIR
 from solver import scene as sc
@@ -129,3 +130,14 @@ def test_physics_and_numerics_carry_over_in_si():
 def test_disabled_items_are_left_out_of_the_scene():
     p = rd.load_plant("fcc_regenerator_industrial", {"solids_outlets.cyclones.enabled": "false"})
     assert [o.name for o in rd.build_scene(p).solids_outlets] == ["regenerated_catalyst"]
+
+
+def test_scene_extras_carry_what_the_scene_has_no_field_for():
+    extras = rd.build.scene_extras(rd.load_plant("vortex_unit_gsvu80"))
+    assert extras["dem"]["contact"] == "hertz" and extras["dem"]["youngs_modulus"] == pytest.approx(5e6)
+    assert extras["gas_inlet_jets"]["slots"]["angle_to_tangent_rad"] == pytest.approx(math.radians(10))
+    fcc = rd.build.scene_extras(rd.load_plant("fcc_regenerator_industrial",
+                                              {"solids_outlets.regenerated_catalyst.mode": "level_control"}))
+    assert fcc["level_control_target_kg"] == {"regenerated_catalyst": pytest.approx(13500)}
+    assert fcc["kinetics"]["coke_carbon_burn"]["T_a_K"] == 18889
+    assert fcc["initial_bed_composition"]["C"] == pytest.approx(5e-4)
