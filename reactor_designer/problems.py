@@ -157,7 +157,7 @@ def _problems_from_validation(exc: ValidationError, raw: dict, origins: dict, de
         dotted = ".".join(path)
         why = _why(err, root)
         value = _MISSING if err.get("type") in ("missing",) else err.get("input", _MISSING)
-        if isinstance(value, (dict, list)) and len(format_value(value)) > 60:
+        if isinstance(value, dict) or (isinstance(value, list) and len(format_value(value)) > 60):
             value = _MISSING  # a whole item: the message says what is wrong with it
         key = (dotted, why)
         if key in seen:
