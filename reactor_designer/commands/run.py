@@ -1,0 +1,59 @@
+"""``reactor-designer run`` and ``reactor-designer report`` (see contract.md)."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+__all__ = ["register"]
+
+
+def register(app):
+    from ..cli import SET_HELP, fail
+
+    @app.command("run")
+    def run_cmd(
+        plant: str = typer.Argument(..., help="A plant name (see `list`) or a path to a plant file."),
+        out: Path = typer.Option(..., "--out", help="Output folder (must be new or empty, unless --resume)."),
+        end_time: Optional[float] = typer.Option(None, "--end-time", help="Simulated end time in s (default: the plant's)."),
+        set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP, metavar="KEY=VALUE"),
+        seed: Optional[int] = typer.Option(None, "--seed", help="Seed of the initial parcel placement (numerics.seed)."),
+        replicates: int = typer.Option(1, "--replicates", help="Runs with seeds seed, seed+1, ... into DIR/replicate_k."),
+        init_from: Optional[Path] = typer.Option(None, "--init-from", help="Start from another run's final state (time reset to 0)."),
+        arch: str = typer.Option("cpu", "--arch", help="cpu or gpu."),
+        resume: bool = typer.Option(False, "--resume", help="Continue the run in --out from its last checkpoint."),
+        quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
+        threads: Optional[int] = typer.Option(None, "--threads", help="CPU threads (1 makes runs bit-reproducible)."),
+    ) -> None:
+        """Run a plant: writes DIR/summary.json, DIR/results.h5, DIR/report.xlsx and checkpoints."""
+        from ..runner import RunError, RunFailed, RunInterrupted, run_plant
+        from ..templates import PlantError, parse_set
+        try:
+            overrides = parse_set(set_ or [])
+        except PlantError as exc:
+            fail(exc)
+        try:
+            summary = run_plant(plant, out, end_time, overrides=overrides, seed=seed, replicates=replicates,
+                                init_from=init_from, arch=arch, threads=threads, resume=resume,
+                                progress=not quiet)
+        except RunError as exc:
+            fail(str(exc).splitlines())
+        except RunFailed as exc:
+            fail(f"error: {exc}", code=3)
+        except RunInterrupted as exc:
+            fail(str(exc), code=130)
+        if not quiet:
+            typer.echo(f"{summary['plant']}: t = {summary['simulated_time_s']:.4g} s, "
+                       f"pressure drop {summary['pressure_drop_Pa']:.1f} Pa, bed height {summary['bed_height_m']:.4f} m, "
+                       f"{summary['wall_time_s']:.1f} s wall -> {out}")
+
+    @app.command("report")
+    def report_cmd(run_dir: Path = typer.Argument(..., help="A run folder (finished or interrupted).")) -> None:
+        """Recompute summary.json and report.xlsx of a run from its results.h5."""
+        from ..runner import RunError, report_dir
+        try:
+            s = report_dir(run_dir)
+        except RunError as exc:
+            fail(str(exc))
+        typer.echo(f"{s['plant']}: summary.json and report.xlsx refreshed in {run_dir}")

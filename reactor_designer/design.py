@@ -1,0 +1,137 @@
+"""Design quantities of a run from its ``results.h5``: time averages, fluctuations and
+batch-means uncertainty over the averaging window, mass balances, cost.
+
+Everything here is recomputed from the file (``reactor-designer report DIR``), so the
+summary of a run always equals what its results hold.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .results import open_results, read_meta, read_series
+
+__all__ = ["batch_means_half_width", "summarize", "aggregate_replicates", "HEADLINE"]
+
+HEADLINE = ("pressure_drop_Pa", "pressure_drop_rows_Pa", "bed_height_m", "solids_inventory_kg")
+N_BATCHES = 10
+
+
+def _t95(dof: int) -> float:
+    from scipy.stats import t
+    return float(t.ppf(0.975, dof))
+
+
+def batch_means_half_width(x, n_batches: int = N_BATCHES) -> float | None:
+    """95 % half-width of the mean of a correlated series by batch means (None if too short).
+
+    The series is cut into ``n_batches`` equal consecutive batches (the earliest remainder
+    dropped); half-width = t_{0.975, B-1} s_B / sqrt(B), s_B the std of the batch means.
+    """
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    b = min(n_batches, len(x) // 2)
+    if b < 2:
+        return None
+    m = (len(x) // b) * b
+    means = x[len(x) - m:].reshape(b, -1).mean(axis=1)
+    return float(_t95(b - 1) * means.std(ddof=1) / math.sqrt(b))
+
+
+def _f(x) -> float:
+    return float(x)
+
+
+def _balance(in_kg, out_kg, change_kg, inventory_kg) -> dict:
+    denom = max(in_kg, inventory_kg)
+    rel = (in_kg - out_kg - change_kg) / denom if denom > 0 else 0.0
+    return {"in_kg": _f(in_kg), "out_kg": _f(out_kg), "change_kg": _f(change_kg), "relative_error": _f(rel)}
+
+
+def summarize(results_path, run_meta: dict | None = None) -> dict:
+    """The summary (contract keys for cold flow) from ``results.h5`` and the run's metadata."""
+    run_meta = dict(run_meta or {})
+    with open_results(results_path) as f:
+        meta = read_meta(f)
+        s = read_series(f)
+    t = s["time_s"]
+    if len(t) == 0:
+        raise RuntimeError(f"{results_path}: no samples yet")
+    t0 = float(meta["window_start_s"])
+    win = t > t0 + 1e-9 * max(1.0, t0)
+    if not win.any():      # interrupted before the window: everything after the start
+        win = t > 0
+        t0 = 0.0
+    if not win.any():
+        win = np.ones_like(t, dtype=bool)
+    idx = np.where(win)[0]
+    before = max(idx[0] - 1, 0)
+    rho_p = float(meta.get("solids_density_kg_m3", 0.0))
+    out = {"plant": run_meta.get("plant", meta.get("plant")), "provenance": run_meta.get("provenance", {})}
+    out["simulated_time_s"] = _f(t[-1])
+    out["averaging_window_s"] = [_f(t0), _f(t[-1])]
+    out["averaging_window_rule"] = meta.get("averaging_rule", "plant")
+    last = len(t) - 1
+    wall = _f(s["wall_time_s"][last])
+    psteps = _f(s["parcel_steps"][last])
+    out["wall_time_s"] = wall
+    out["steps"] = int(s["step"][last])
+    out["n_parcels"] = int(s["n_parcels"][last])
+    out["ns_per_parcel_step"] = _f(wall * 1e9 / psteps) if psteps > 0 else None
+    for q in HEADLINE:
+        out[q] = _f(np.mean(s[q][win]))
+    out["pressure_drop_std_Pa"] = _f(np.std(s["pressure_drop_Pa"][win], ddof=1)) if win.sum() > 1 else 0.0
+    with open_results(results_path) as f:
+        axial = f["series/axial_solids_fraction"]
+        axial.refresh()
+        prof = axial[: len(t)][win].mean(axis=0)
+        z = f["grid/z_m"][...]
+    out["axial_profile"] = [{"z_m": _f(zk), "solids_fraction": _f(ek), "bulk_density_kg_m3": _f(ek * rho_p)}
+                            for zk, ek in zip(z, prof)]
+    inv = s["solids_inventory_kg"]
+    out["mass_balance"] = {
+        "solids": _balance(0.0, np.sum(s["solids_out_kg"][win]), inv[last] - inv[before], inv[before]),
+        "gas": _balance(np.sum(s["gas_in_kg"][win]), np.sum(s["gas_out_kg"][win]),
+                        np.sum(s["gas_accumulation_kg"][win]), np.mean(s["gas_mass_kg"][win])),
+    }
+    unc = {q: batch_means_half_width(s[q][win]) for q in HEADLINE}
+    unc["method"] = f"batch means ({N_BATCHES} batches), 95 % half-width of the time average"
+    out["uncertainty"] = unc
+    out["pressure_unconverged_steps"] = int(np.sum(s["pressure_unconverged_steps"]))
+    out["effects"] = list(meta.get("effects", []))
+    out["solids_model"] = meta.get("solids_model")
+    out["drag_model"] = meta.get("drag_model")
+    if run_meta.get("failure"):
+        out["failure"] = run_meta["failure"]
+    if run_meta.get("interrupted"):
+        out["interrupted"] = True
+    return out
+
+
+def aggregate_replicates(summaries: list[dict], seeds: list[int]) -> dict:
+    """One summary for replicate runs: headline numbers averaged over seeds, with the 95 %
+    half-width across seeds (t-distribution) in ``uncertainty.replicates``."""
+    base = dict(summaries[0])
+    n = len(summaries)
+    rep = {}
+    for q in HEADLINE + ("pressure_drop_std_Pa",):
+        vals = np.array([sm[q] for sm in summaries], dtype=float)
+        base[q] = _f(vals.mean())
+        rep[q] = _f(_t95(n - 1) * vals.std(ddof=1) / math.sqrt(n)) if n > 1 else None
+    prof = np.mean([[p["solids_fraction"] for p in sm["axial_profile"]] for sm in summaries], axis=0)
+    rho = [p["bulk_density_kg_m3"] / p["solids_fraction"] if p["solids_fraction"] else 0.0
+           for p in summaries[0]["axial_profile"]]
+    base["axial_profile"] = [{"z_m": p["z_m"], "solids_fraction": _f(e), "bulk_density_kg_m3": _f(e * r)}
+                             for p, e, r in zip(summaries[0]["axial_profile"], prof, rho)]
+    base["wall_time_s"] = _f(sum(sm["wall_time_s"] for sm in summaries))
+    base["steps"] = int(sum(sm["steps"] for sm in summaries))
+    unc = {q: summaries[0]["uncertainty"].get(q) for q in HEADLINE}
+    unc["method"] = summaries[0]["uncertainty"].get("method")
+    unc["replicates"] = rep
+    base["uncertainty"] = unc
+    base["replicates"] = {"seeds": list(seeds), "dirs": [f"replicate_{k}" for k in range(n)]}
+    fails = [sm.get("failure") for sm in summaries if sm.get("failure")]
+    if fails:
+        base["failure"] = fails[0]
+    return base

@@ -1,0 +1,332 @@
+"""``results.h5``: the writer callbacks of a run and the reader the design layer uses.
+
+Layout (documented in README, "Results layout"); every dataset is created when the file is
+created, then only resized, so the file is opened in SWMR mode and can be read while the
+run goes on (``h5py.File(path, "r", libver="latest", swmr=True)``; :func:`open_results`):
+
+* ``/run/meta_json``: JSON text: plant, solids model, drag model, effects, end time,
+  averaging window start, material density, sample and output intervals.
+* ``/grid/{origin, cell_size, shape, fluid, z_m}``: the grid, gas-cell mask, layer centres.
+* ``/series/<column>`` (N,): one row per sample (every ``sample_interval_s``, exactly);
+  columns in :data:`SERIES`; ledger columns (``gas_in_kg``, ...) are sums over the steps
+  since the previous row; ``/series/axial_solids_fraction`` (N, nz).
+* ``/fields/mean/{eps_s, u_g, u_s}``: time averages over the samples inside the averaging
+  window (solids fraction; gas velocity at cell centres, (nx, ny, nz, 3); solids velocity,
+  solids-volume weighted, NaN where no solids passed); ``/fields/mean/n_samples``,
+  ``/fields/mean/window_s`` ([t_first, t_last] of the samples averaged).
+* ``/parcels/{time_s, n_total, stride, offset}`` (S,), (S+1,) for offset, and
+  ``/parcels/{x, v, d}`` (M, 3)/(M,): snapshots of every ``stride``-th parcel, snapshot s
+  being rows ``offset[s]:offset[s+1]``.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import h5py
+import numpy as np
+
+__all__ = ["SERIES", "ResultsWriter", "open_results", "read_series", "read_meta", "RESULTS_NAME"]
+
+RESULTS_NAME = "results.h5"
+
+SERIES = (
+    "time_s", "step", "dt_s", "wall_time_s", "parcel_steps",
+    "pressure_drop_Pa", "pressure_drop_rows_Pa", "bed_height_m", "solids_inventory_kg", "n_parcels",
+    "gas_mass_kg", "gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg",
+    "pressure_iterations_mean", "pressure_iterations_max", "pressure_unconverged_steps", "steps",
+    "max_gas_speed_m_s", "max_parcel_speed_m_s",
+)
+_LEDGER = ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "pressure_iterations",
+           "pressure_iterations_max", "pressure_unconverged_steps", "steps", "parcel_steps")
+_CHUNK = 1024
+
+
+def open_results(path, mode: str = "r"):
+    """Open results.h5 for reading; works while a run writes it and after a crash."""
+    return h5py.File(path, mode, libver="latest", swmr=True)
+
+
+def read_meta(f) -> dict:
+    return json.loads(f["run/meta_json"][()].decode() if isinstance(f["run/meta_json"][()], bytes)
+                      else f["run/meta_json"][()])
+
+
+def read_series(f) -> dict:
+    out = {}
+    for name in f["series"]:
+        ds = f["series"][name]
+        ds.refresh()
+        out[name] = ds[...]
+    n = min(len(v) for v in out.values()) if out else 0
+    return {k: v[:n] for k, v in out.items()}
+
+
+def _cell_centre_velocity(gas) -> np.ndarray:
+    u = [gas.u[a].to_numpy() for a in range(3)]
+    return np.stack([0.5 * (u[0][:-1] + u[0][1:]), 0.5 * (u[1][:, :-1] + u[1][:, 1:]),
+                     0.5 * (u[2][:, :, :-1] + u[2][:, :, 1:])], axis=-1)
+
+
+class ResultsWriter:
+    """Callbacks writing ``results.h5`` for one run (see module docstring).
+
+    ``state``/``resume``: the counters and accumulators kept in checkpoints; a resumed
+    writer copies the rows up to the checkpoint from the old file into a fresh one.
+    """
+
+    def __init__(self, path, model, meta: dict, sample_interval_s: float, window_start_s: float,
+                 max_snapshot_parcels: int = 20000, resume_state: dict | None = None):
+        self.path = os.fspath(path)
+        self.model = model
+        self.meta = dict(meta)
+        self.sample_interval_s = float(sample_interval_s)
+        # the window starts on a sample time: rows with time > window_start_s are averaged
+        k = math.ceil(window_start_s / self.sample_interval_s - 1e-9)
+        self.window_start_s = k * self.sample_interval_s
+        self.meta["window_start_s"] = self.window_start_s
+        self.max_snapshot_parcels = int(max_snapshot_parcels)
+        g = model.scene.grid
+        self.shape = tuple(int(n) for n in g.shape)
+        self.fluid = model.geometry.fluid.astype(bool)
+        self._buffer = []
+        self._axial_buffer = []
+        self.counters = {k: 0.0 for k in _LEDGER}
+        self.at_last_row = dict(self.counters)
+        self.rows = 0
+        self.snaps = 0
+        self.parcel_rows = 0
+        self.wall_offset_s = 0.0
+        self.n_avg = 0
+        self.sum_eps_s = np.zeros(self.shape)
+        self.sum_u_g = np.zeros(self.shape + (3,))
+        self.sum_s_vol = np.zeros(self.shape)
+        self.sum_s_vol_v = np.zeros(self.shape + (3,))
+        self.avg_first = math.nan
+        self.avg_last = math.nan
+        if resume_state is None:
+            self._create()
+        else:
+            self._load_state(resume_state)
+            self._recreate_from_old()
+
+    # ------------------------------------------------------------------ file
+    def _create_layout(self, f):
+        g = self.model.scene.grid
+        nz = self.shape[2]
+        f.create_dataset("run/meta_json", data=json.dumps(self.meta, sort_keys=True))
+        f.create_dataset("grid/origin", data=np.array(g.origin))
+        f.create_dataset("grid/cell_size", data=np.array(g.cell_size))
+        f.create_dataset("grid/shape", data=np.array(self.shape))
+        f.create_dataset("grid/fluid", data=self.fluid)
+        f.create_dataset("grid/z_m", data=g.origin[2] + (np.arange(nz) + 0.5) * g.cell_size[2])
+        for name in SERIES:
+            f.create_dataset(f"series/{name}", shape=(0,), maxshape=(None,), chunks=(_CHUNK,), dtype="f8")
+        f.create_dataset("series/axial_solids_fraction", shape=(0, nz), maxshape=(None, nz),
+                         chunks=(max(1, 8192 // nz), nz), dtype="f8")
+        f.create_dataset("fields/mean/eps_s", shape=self.shape, dtype="f8", fillvalue=np.nan)
+        f.create_dataset("fields/mean/u_g", shape=self.shape + (3,), dtype="f8", fillvalue=np.nan)
+        f.create_dataset("fields/mean/u_s", shape=self.shape + (3,), dtype="f8", fillvalue=np.nan)
+        f.create_dataset("fields/mean/n_samples", data=np.int64(0))
+        f.create_dataset("fields/mean/window_s", data=np.array([np.nan, np.nan]))
+        for name in ("time_s", "n_total", "stride"):
+            f.create_dataset(f"parcels/{name}", shape=(0,), maxshape=(None,), chunks=(256,), dtype="f8")
+        f.create_dataset("parcels/offset", shape=(1,), maxshape=(None,), chunks=(256,), dtype="i8", data=[0])
+        f.create_dataset("parcels/x", shape=(0, 3), maxshape=(None, 3), chunks=(16384, 3), dtype="f4")
+        f.create_dataset("parcels/v", shape=(0, 3), maxshape=(None, 3), chunks=(16384, 3), dtype="f4")
+        f.create_dataset("parcels/d", shape=(0,), maxshape=(None,), chunks=(16384,), dtype="f4")
+
+    def _create(self):
+        tmp = self.path + ".tmp"
+        f = h5py.File(tmp, "w", libver="latest")
+        self._create_layout(f)
+        f.close()
+        os.replace(tmp, self.path)
+        self._open_swmr()
+
+    def _open_swmr(self):
+        self.f = h5py.File(self.path, "r+", libver="latest")
+        self.f.swmr_mode = True
+
+    def _recreate_from_old(self):
+        """Copy the rows up to the checkpoint from the (possibly crashed) file into a fresh one."""
+        tmp = self.path + ".tmp"
+        f = h5py.File(tmp, "w", libver="latest")
+        self._create_layout(f)
+        if os.path.exists(self.path):
+            with open_results(self.path) as old:
+                for name in list(SERIES) + ["axial_solids_fraction"]:
+                    src = old[f"series/{name}"]
+                    data = src[: self.rows]
+                    if len(data) < self.rows:
+                        raise RuntimeError(f"{self.path}: series/{name} holds {len(data)} rows, the checkpoint {self.rows}")
+                    dst = f[f"series/{name}"]
+                    dst.resize((self.rows,) + dst.shape[1:])
+                    dst[...] = data
+                for name in ("time_s", "n_total", "stride"):
+                    dst = f[f"parcels/{name}"]
+                    dst.resize((self.snaps,))
+                    dst[...] = old[f"parcels/{name}"][: self.snaps]
+                f["parcels/offset"].resize((self.snaps + 1,))
+                f["parcels/offset"][...] = old["parcels/offset"][: self.snaps + 1]
+                for name in ("x", "v", "d"):
+                    dst = f[f"parcels/{name}"]
+                    dst.resize((self.parcel_rows,) + dst.shape[1:])
+                    dst[...] = old[f"parcels/{name}"][: self.parcel_rows]
+        elif self.rows:
+            raise RuntimeError(f"{self.path}: missing; cannot resume the time series")
+        f.close()
+        os.replace(tmp, self.path)
+        self._open_swmr()
+        self._write_means()
+
+    def close(self):
+        if getattr(self, "f", None) is not None:
+            self.f.flush()
+            self.f.close()
+            self.f = None
+
+    def _last_time(self) -> float:
+        if self._buffer:
+            return self._buffer[-1][0]
+        if self.rows:
+            return float(self.f["series/time_s"][self.rows - 1])
+        return math.nan
+
+    # ------------------------------------------------------------------ callbacks
+    def on_step(self, sim):
+        """Every step: ledger counters from the step report."""
+        r = sim.last_report
+        c = self.counters
+        c["gas_in_kg"] += r.gas_inflow_kg
+        c["gas_out_kg"] += r.gas_outflow_kg
+        c["gas_accumulation_kg"] += r.gas_accumulation_kg
+        c["solids_out_kg"] += r.solids_out_kg
+        c["pressure_iterations"] += r.pressure_iterations
+        c["pressure_iterations_max"] = max(c["pressure_iterations_max"], r.pressure_iterations)
+        c["pressure_unconverged_steps"] += 0 if r.pressure_converged else 1
+        c["steps"] += 1
+        c["parcel_steps"] += self.model.parcels.n
+
+    def sample(self, sim):
+        """Every sample time: one row of the time series, and the time-average sums."""
+        m = self.model
+        if sim.last_report is None and m.step_count > 0:
+            return  # a resumed run's start: that row is already in the file
+        c, last = self.counters, self.at_last_row
+        r = sim.last_report
+        z, prof = m.axial_solids_fraction()
+        steps = c["steps"] - last["steps"]
+        row = {
+            "time_s": m.time_s, "step": m.step_count, "dt_s": r.dt_s if r else m.dt_s,
+            "wall_time_s": self.wall_offset_s + sim.elapsed_wall_s, "parcel_steps": c["parcel_steps"],
+            "pressure_drop_Pa": m.pressure_drop_Pa(), "pressure_drop_rows_Pa": m.pressure_drop_rows_Pa(),
+            "bed_height_m": m.bed_height_m((z, prof)), "solids_inventory_kg": m.solids_inventory_kg(),
+            "n_parcels": m.parcels.n, "gas_mass_kg": float(m.gas.gas_mass()),
+            "pressure_iterations_mean": (c["pressure_iterations"] - last["pressure_iterations"]) / steps if steps else 0.0,
+            "pressure_iterations_max": c["pressure_iterations_max"],
+            "pressure_unconverged_steps": c["pressure_unconverged_steps"] - last["pressure_unconverged_steps"],
+            "steps": steps,
+            "max_gas_speed_m_s": r.max_gas_speed_m_s if r else 0.0,
+            "max_parcel_speed_m_s": r.max_parcel_speed_m_s if r else 0.0,
+        }
+        for k in ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg"):
+            row[k] = c[k] - last[k]
+        c["pressure_iterations_max"] = 0.0
+        self.at_last_row = dict(c)
+        self._buffer.append([float(row[k]) for k in SERIES])
+        self._axial_buffer.append(np.asarray(prof, dtype=float))
+        if m.time_s > self.window_start_s + 1e-9 * max(1.0, self.window_start_s):
+            ip = m.interphase
+            self.sum_eps_s += ip.eps_s.to_numpy()
+            self.sum_u_g += _cell_centre_velocity(m.gas)
+            self.sum_s_vol += ip.s_vol.to_numpy()
+            self.sum_s_vol_v += ip.s_vol_v.to_numpy()
+            if self.n_avg == 0:
+                self.avg_first = m.time_s
+            self.avg_last = m.time_s
+            self.n_avg += 1
+
+    def flush(self, sim=None):
+        """Append the buffered rows and refresh the mean fields; flush the file."""
+        f = self.f
+        if self._buffer:
+            block = np.array(self._buffer)
+            n0, n1 = self.rows, self.rows + len(block)
+            for j, name in enumerate(SERIES):
+                ds = f[f"series/{name}"]
+                ds.resize((n1,))
+                ds[n0:n1] = block[:, j]
+            ds = f["series/axial_solids_fraction"]
+            ds.resize((n1, ds.shape[1]))
+            ds[n0:n1] = np.array(self._axial_buffer)
+            self.rows = n1
+            self._buffer, self._axial_buffer = [], []
+        self._write_means()
+        f.flush()
+
+    def _write_means(self):
+        f = self.f
+        if self.n_avg:
+            f["fields/mean/eps_s"][...] = self.sum_eps_s / self.n_avg
+            f["fields/mean/u_g"][...] = self.sum_u_g / self.n_avg
+            with np.errstate(invalid="ignore", divide="ignore"):
+                us = np.where(self.sum_s_vol[..., None] > 0, self.sum_s_vol_v / self.sum_s_vol[..., None], np.nan)
+            f["fields/mean/u_s"][...] = us
+            f["fields/mean/n_samples"][()] = self.n_avg
+            f["fields/mean/window_s"][...] = [self.avg_first, self.avg_last]
+
+    def snapshot(self, sim):
+        """A parcel snapshot: every ``stride``-th parcel, stride keeping it under the cap."""
+        m = self.model
+        n = m.parcels.n
+        if sim.last_report is None and m.step_count > 0:
+            return
+        stride = max(1, math.ceil(n / self.max_snapshot_parcels)) if n else 1
+        idx = np.arange(0, n, stride)
+        pc = m.parcels
+        f = self.f
+        m_rows = len(idx)
+        r0, r1 = self.parcel_rows, self.parcel_rows + m_rows
+        for name, fld in (("x", pc.x), ("v", pc.v), ("d", pc.d)):
+            data = fld.to_numpy()[:n][idx].astype(np.float32)
+            ds = f[f"parcels/{name}"]
+            ds.resize((r1,) + ds.shape[1:])
+            ds[r0:r1] = data
+        s = self.snaps
+        for name, val in (("time_s", m.time_s), ("n_total", n), ("stride", stride)):
+            ds = f[f"parcels/{name}"]
+            ds.resize((s + 1,))
+            ds[s] = val
+        ds = f["parcels/offset"]
+        ds.resize((s + 2,))
+        ds[s + 1] = r1
+        self.snaps, self.parcel_rows = s + 1, r1
+        f.flush()
+
+    # ------------------------------------------------------------------ checkpoint state
+    def state(self, sim=None) -> dict:
+        st = {f"writer/counters/{k}": np.float64(v) for k, v in self.counters.items()}
+        st.update({f"writer/at_last_row/{k}": np.float64(v) for k, v in self.at_last_row.items()})
+        wall = self.wall_offset_s + (sim.elapsed_wall_s if sim is not None else 0.0)
+        st.update({"writer/rows": np.int64(self.rows), "writer/snaps": np.int64(self.snaps),
+                   "writer/parcel_rows": np.int64(self.parcel_rows), "writer/n_avg": np.int64(self.n_avg),
+                   "writer/avg_first": np.float64(self.avg_first), "writer/avg_last": np.float64(self.avg_last),
+                   "writer/wall_time_s": np.float64(wall),
+                   "writer/sum_eps_s": self.sum_eps_s, "writer/sum_u_g": self.sum_u_g,
+                   "writer/sum_s_vol": self.sum_s_vol, "writer/sum_s_vol_v": self.sum_s_vol_v})
+        return st
+
+    def _load_state(self, st: dict):
+        self.counters = {k: float(st[f"writer/counters/{k}"]) for k in _LEDGER}
+        self.at_last_row = {k: float(st[f"writer/at_last_row/{k}"]) for k in _LEDGER}
+        self.rows = int(st["writer/rows"])
+        self.snaps = int(st["writer/snaps"])
+        self.parcel_rows = int(st["writer/parcel_rows"])
+        self.n_avg = int(st["writer/n_avg"])
+        self.avg_first = float(st["writer/avg_first"])
+        self.avg_last = float(st["writer/avg_last"])
+        self.wall_offset_s = float(st["writer/wall_time_s"])
+        for k in ("sum_eps_s", "sum_u_g", "sum_s_vol", "sum_s_vol_v"):
+            setattr(self, k, np.array(st[f"writer/{k}"], dtype=float))
