@@ -9,7 +9,8 @@ Shared by every solids model. Kernels:
   deposits a uniform eps_s up to the walls and the deposited volume equals the parcels'
   volume exactly. The same pass gathers per-cell (nearest-grid-point) statistics the
   collision models need: volume-weighted mean velocity and its variance per direction,
-  the Sauter diameter and the parcel count.
+  the Sauter diameter and the parcel count; and, trilinear again, the eps_s-weighted
+  velocity from which the mean solids velocity at a parcel is interpolated.
 * ``face_data``: after the gas step, one f32 vector per face: gas velocity, pressure
   gradient and solid-stress gradient along the face's axis, so that the parcel push
   gathers all three in one trilinear pass per axis. At boundary faces the pressure
@@ -38,6 +39,7 @@ class Interphase:
         self.eps_s = ti.field(f64, shape=n)
         self.s_vol = ti.field(f64, shape=n)
         self.s_vol_v = ti.Vector.field(3, f64, shape=n)
+        self.vol_v = ti.Vector.field(3, f64, shape=n)      # trilinear: eps_s-weighted velocity
         self.s_vol_v2 = ti.Vector.field(3, f64, shape=n)
         self.s_wd2 = ti.field(f64, shape=n)
         self.s_wd3 = ti.field(f64, shape=n)
@@ -85,6 +87,20 @@ class Interphase:
         return val
 
     @ti.func
+    def mean_solids_velocity(self, x, own):
+        """Volume-weighted mean solids velocity at x (trilinear, consistent with eps_s)."""
+        num = ti.Vector([0.0, 0.0, 0.0])
+        den = 0.0
+        for c in ti.static(range(8)):
+            J, wgt = self.corner_cell(x, own, c)
+            num += wgt * self.vol_v[J]
+            den += wgt * self.eps_s[J]
+        res = ti.Vector([0.0, 0.0, 0.0])
+        if den > 0.0:
+            res = num / den
+        return res
+
+    @ti.func
     def interp_face(self, a: ti.template(), x, own):
         """Trilinear interpolation of ``face[a]`` (a 3-vector per face) to x."""
         g = self.g
@@ -123,6 +139,7 @@ class Interphase:
             g.k_drag_us[I] = ti.Vector([0.0, 0.0, 0.0])
             self.s_vol[I] = 0.0
             self.s_vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
+            self.vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
             self.s_vol_v2[I] = ti.Vector([0.0, 0.0, 0.0])
             self.s_wd2[I] = 0.0
             self.s_wd3[I] = 0.0
@@ -147,6 +164,7 @@ class Interphase:
                     self.eps_s[J] += vol * wgt * inv_v
                     g.k_drag[J] += k * wgt * inv_v
                     g.k_drag_us[J] += k * wgt * inv_v * v
+                    self.vol_v[J] += vol * wgt * inv_v * v
                 self.s_vol[own] += vol
                 self.s_vol_v[own] += vol * v
                 self.s_vol_v2[own] += vol * v * v

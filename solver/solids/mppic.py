@@ -12,7 +12,15 @@ Per parcel, each step, after the gas step:
    no time step follows from its singular wave speed (Snider 2001, eqs. 39-41): per
    direction the stress-driven change ``du = -dt dtau/dx / (rho_p eps_s (1 + dt D))`` is
    applied only toward lower stress and limited to ``(1 + e)`` times the parcel's slip
-   against the local mean solids velocity, ``e`` the correction restitution.
+   against the solids it packs against, ``e`` the correction restitution: the larger of the
+   slip against the mean solids velocity interpolated to the parcel and against the mean
+   velocity of the neighbour cell on the high-stress side (a wall being solids at rest).
+   The second reference lets a stopping front travel a cell per step, so a bed that falls
+   as a block onto a distributor stops at close pack instead of compacting through it. Where the local solids fraction exceeds close pack the parcel is also
+   shifted down the stress gradient by up to ``0.5 h (eps_s - eps_cp) / eps_s`` (a
+   displacement that carries no momentum): the slip-bounded correction only resists
+   compaction and cannot expand a region packed past eps_cp as a block (an impact, a
+   collapse), so without this relief such regions would stay overpacked.
 4. Collision damping (O'Rourke & Snider 2010, eq. 48): relaxation toward the local mean
    solids velocity at the rate
    ``1/tau_D = 16/sqrt(3 pi) eps_s sigma / r_32 g_0 eta (1 - eta)``,
@@ -53,6 +61,9 @@ class MPPIC:
         self.e_corr = float(prm.e_correction)
         self.e_wall = float(prm.e_wall)
         self.damping = bool(prm.damping)
+        # overpacking relief: fraction of a cell per step by which an overpacked region is
+        # allowed to expand along -grad(tau) (the bounded correction alone cannot expand it)
+        self.relief = float(__import__("os").environ.get("RD_RELIEF", "0.5"))
         self.isotropy = bool(prm.isotropy)
         spec = scene.physics.drag
         self.drag_model = spec.model
@@ -129,6 +140,7 @@ class MPPIC:
         eta = (1.0 + self.e_corr) * 0.5
         damp_fac = ti.cast(16.0 / math.sqrt(3.0 * math.pi) * eta * (1.0 - eta), f32)
         hmin = ti.min(g.h[0], ti.min(g.h[1], g.h[2]))
+        relief_fac = ti.cast(self.relief * hmin, f32)
         for p in range(n):
             if pc.cell[p] >= 0:
                 x = pc.x[p]
@@ -154,15 +166,19 @@ class MPPIC:
                 D = beta / (es_d * rp)
                 acc = grav - gp / rp
                 vt = (v + dtf * (D * ug + acc)) / (1.0 + dtf * D)
-                # bounded stress-driven correction (Snider 2001, eqs. 39-41)
+                # bounded stress-driven correction (Snider 2001, eqs. 39-41), against the
+                # mean solids velocity interpolated to the parcel
                 es_c = ti.cast(ip.eps_s[own], f32)
                 vol_c = ip.s_vol[own]
                 us = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                 if vol_c > 0.0:
                     us = ti.cast(ip.s_vol_v[own] / vol_c, f32)
-                if es_c > 1e-8:
-                    du = -dtf * gt / (rp * es_c * (1.0 + dtf * D))
-                    sv = us - vt
+                es_p = ti.cast(ip.interp_cell(ip.eps_s, x, own), f32)
+                shift = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+                if es_p > 1e-8:
+                    usp = ti.cast(ip.mean_solids_velocity(x, own), f32)
+                    du = -dtf * gt / (rp * es_p * (1.0 + dtf * D))
+                    sv = usp - vt
                     for a in ti.static(range(3)):
                         corr = 0.0
                         if gt[a] <= 0.0:
@@ -170,6 +186,12 @@ class MPPIC:
                         else:
                             corr = ti.min(ti.max(du[a], enp1 * sv[a]), 0.0)
                         vt[a] += corr
+                    # overpacked: shift the parcel down the stress gradient (a displacement,
+                    # no momentum), enough to remove the excess within a few steps
+                    if es_p > eps_cp:
+                        reach = relief_fac * (es_p - eps_cp) / es_p
+                        for a in ti.static(range(3)):
+                            shift[a] = ti.min(ti.max(du[a] * dtf, -reach), reach)
                 # collision damping and return to isotropy
                 if ti.static(self.damping):
                     cnt = ip.count[own]
@@ -193,7 +215,7 @@ class MPPIC:
                                     scale = ti.sqrt(((1.0 - fblend) * var[a] + fblend * vbar) / var[a])
                                     vt[a] = us[a] + (vt[a] - us[a]) * scale
                 pc.drag_rate[p] = D
-                x_new = x + ti.cast(vt, f64) * dt
+                x_new = x + ti.cast(vt, f64) * dt + ti.cast(shift, f64)
                 xw, vw, left = self._move_with_walls(p, x, x_new, vt)
                 if left == 1:
                     pc.cell[p] = -1

@@ -1,0 +1,166 @@
+"""Parcels and MP-PIC through the solver's own step: settling, packed and bubbling beds."""
+import math
+
+import fluids.drag
+import fluids.packed_bed
+import numpy as np
+import pytest
+import scipy.optimize
+
+from scenes import box_scene
+from solver import drag
+from solver.model import Model
+from solver.scene import DragSpec, GasProperties, InitialBed, MPPICParams, Numerics, Physics, SolidsMaterial
+
+G = 9.80665
+AIR = GasProperties(temperature_K=293.15, viscosity_Pa_s=1.8e-5)
+
+
+def run(model, t_end, on_step=None):
+    dt = model.scene.numerics.dt_initial_s
+    while model.time_s < t_end - 1e-12:
+        r = model.step(min(dt, t_end - model.time_s))
+        assert r.finite
+        if on_step:
+            on_step(model, r)
+        dt = model.stable_dt(r)
+    return model
+
+
+def test_single_parcel_terminal_velocity():
+    d, rho_p = 200e-6, 2500.0
+    sc = box_scene((0.02, 0.02, 2.0), (2, 2, 10), gas=AIR, physics=Physics(drag=DragSpec("schiller_naumann")),
+                   materials=(SolidsMaterial("glass", rho_p, (d,)),),
+                   numerics=Numerics(dt_initial_s=1e-4, dt_max_s=2e-3))
+    m = Model(sc)
+    m.initialize()
+    m.parcels.add(np.array([[0.01, 0.01, 1.95]]), np.zeros((1, 3)), [d], [rho_p], [1.0])
+    run(m, 1.0)                                      # about 7 relaxation times v_t / g
+    v = -float(m.parcels.v.to_numpy()[0, 2])
+    rho_g = float(m.gas.rho.to_numpy().mean())
+    mu = AIR.viscosity_Pa_s
+    eps_s = 1e-7
+
+    def balance(u):   # drag of the same law = buoyant weight
+        return drag.evaluate("schiller_naumann", 1 - eps_s, u, d, rho_g, mu) / eps_s * u - (rho_p - rho_g) * G
+    v_root = scipy.optimize.brentq(balance, 1e-3, 20.0)
+    assert v == pytest.approx(v_root, rel=0.01)
+    assert v == pytest.approx(fluids.drag.v_terminal(d, rho_p, rho_g, mu), rel=0.05)
+
+
+@pytest.mark.parametrize("law", ["wen_yu", "bvk"])
+def test_hindered_settling(law):
+    """A uniform suspension in a closed periodic column settles at the slip of the force balance."""
+    d, rho_p, eps_s0 = 100e-6, 2500.0, 0.1
+    lz = 0.3
+    sc = box_scene((0.02, 0.02, lz), (2, 2, 60), periodic=(True, True, False), gas=AIR,
+                   physics=Physics(drag=DragSpec(law)),
+                   materials=(SolidsMaterial("glass", rho_p, (d,)),),
+                   initial_beds=(InitialBed("glass", 0.0, lz, eps_s0),),
+                   numerics=Numerics(n_parcels=4800, dt_initial_s=1e-4, dt_max_s=1e-3))
+    m = Model(sc)
+    run(m, 0.1)
+    samples = []
+
+    def sample(mm, r):
+        # the suspension rides on the compressible gas in a closed column and rocks slightly
+        # (a gas-spring mode): average slip and solids fraction over many steps
+        x = mm.parcels.x.to_numpy()[: mm.parcels.n]
+        v = mm.parcels.v.to_numpy()[: mm.parcels.n]
+        mid = (x[:, 2] > 0.12) & (x[:, 2] < 0.18)
+        ug = mm.gas.u[2].to_numpy()[:, :, 24:37].mean()          # faces inside the middle region
+        samples.append((ug - v[mid, 2].mean(), mm.interphase.eps_s.to_numpy()[:, :, 24:36].mean()))
+    run(m, 0.25, on_step=sample)
+    slip, eps_s = np.mean(samples, axis=0)
+    eps_g = 1 - eps_s
+    rho_g = float(m.gas.rho.to_numpy().mean())
+
+    def balance(s):
+        return drag.evaluate(law, eps_g, s, d, rho_g, AIR.viscosity_Pa_s, rho_p=rho_p) * s - eps_s * eps_g * (rho_p - rho_g) * G
+    expected = scipy.optimize.brentq(balance, 1e-4, 10.0)
+    assert slip == pytest.approx(expected, rel=0.02)
+    assert abs(eps_s - eps_s0) < 0.01                # still the uniform suspension there
+
+
+def test_packed_bed_ergun():
+    """Gas below u_mf through a packed bed: Ergun's pressure drop at the bed's own voidage, parcels at rest."""
+    d, rho_p = 500e-6, 2500.0
+    U = 0.08                                        # u_mf of these beads is about 0.25 m/s
+    lx, ly, lz, H0 = 0.02, 0.02, 0.2, 0.1
+    rho_in = 101325.0 / (AIR.specific_gas_constant * 293.15)
+    sc = box_scene((lx, ly, lz), (2, 2, 40), periodic=(True, True, False), gas=AIR,
+                   inlet_kg_s=rho_in * U * lx * ly, outlet_Pa=101325.0,
+                   physics=Physics(drag=DragSpec("gidaspow"), mppic=MPPICParams(P_s_Pa=1.0, b_exponent=3.0, eps_cp=0.6)),
+                   materials=(SolidsMaterial("glass", rho_p, (d,)),),
+                   initial_beds=(InitialBed("glass", 0.0, H0, 0.58),),
+                   numerics=Numerics(n_parcels=4000, dt_initial_s=1e-4, dt_max_s=1e-3))
+    m = Model(sc)
+    run(m, 0.4)
+    speeds = []
+    dps = []
+    run(m, 0.6, on_step=lambda mm, r: (speeds.append(np.abs(mm.parcels.v.to_numpy()[: mm.parcels.n]).mean()),
+                                        dps.append(mm.pressure_drop_Pa())))
+    assert np.mean(speeds[-20:]) < 1e-3
+    z, es = m.axial_solids_fraction()
+    height = m.bed_height_m((z, es))
+    inner = (z > 0.01) & (z < height - 0.01)
+    voidage = 1 - float(es[inner].mean())
+    rho_g = float(m.gas.rho.to_numpy().mean())
+    mass_flux = rho_in * U
+    expected = fluids.packed_bed.Ergun(dp=d, voidage=voidage, vs=mass_flux / rho_g, rho=rho_g, mu=AIR.viscosity_Pa_s,
+                                       L=m.solids_inventory_kg() / (rho_p * (1 - voidage) * lx * ly))
+    assert np.mean(dps[-20:]) == pytest.approx(expected, rel=0.05)
+
+
+def bubbling_scene(n_parcels=3000, closed=False):
+    d, rho_p = 400e-6, 2500.0
+    lx = ly = 0.05
+    rho_in = 101325.0 / (AIR.specific_gas_constant * 293.15)
+    U = 0.45                                         # about 3 u_mf
+    return box_scene((lx, ly, 0.3), (5, 5, 30), gas=AIR, inlet_kg_s=rho_in * U * lx * ly, outlet_Pa=101325.0,
+                     physics=Physics(drag=DragSpec("gidaspow"), mppic=MPPICParams(P_s_Pa=5.0, b_exponent=3.0, eps_cp=0.6)),
+                     materials=(SolidsMaterial("glass", rho_p, (d,)),),
+                     initial_beds=(InitialBed("glass", 0.0, 0.08, 0.55),),
+                     numerics=Numerics(n_parcels=n_parcels, dt_initial_s=1e-4, dt_max_s=1e-3, pressure_tolerance=1e-9))
+
+
+def test_bubbling_bed_holds_its_weight():
+    sc = bubbling_scene()
+    m = Model(sc)
+    m.initialize()
+    n0, mass0 = m.parcels.n, m.parcels.mass_kg()
+    weight = mass0 * G * (1 - 1.2 / 2500.0) / (0.05 * 0.05)
+    h0 = m.bed_height_m()
+    dps, heights, peaks, worst = [], [], [], [0.0]
+
+    def watch(mm, r):
+        worst[0] = max(worst[0], abs(r.gas_imbalance_kg) / r.gas_inflow_kg)
+        if mm.time_s > 0.2:
+            peaks.append(mm.max_cell_solids_fraction(0.999))
+        if mm.time_s > 0.4:
+            dps.append(mm.pressure_drop_Pa())
+            heights.append(mm.bed_height_m())
+    run(m, 1.2, on_step=watch)
+    assert np.mean(dps) == pytest.approx(weight, rel=0.03)
+    assert np.mean(heights) > 1.05 * h0                       # the bed expands
+    assert m.parcels_out == 0 and m.parcels.n == n0            # nothing leaves a closed vessel
+    assert m.parcels.mass_kg() == mass0
+    assert max(peaks) < sc.physics.mppic.eps_cp + 0.02
+    assert worst[0] < 1e-8                                     # per-step gas ledger at tolerance 1e-9
+
+
+def test_closed_vessel_conserves_parcels_and_mass():
+    """A bed collapsing in a box with no gas inlet: parcel count and mass exactly kept."""
+    d, rho_p = 300e-6, 2500.0
+    sc = box_scene((0.04, 0.04, 0.12), (4, 4, 12), gas=AIR,
+                   materials=(SolidsMaterial("glass", rho_p, (d, 2 * d), (0.5, 0.5)),),
+                   initial_beds=(InitialBed("glass", 0.04, 0.1, 0.3),),
+                   numerics=Numerics(n_parcels=1500, dt_initial_s=1e-4, dt_max_s=1e-3))
+    m = Model(sc)
+    m.initialize()
+    n0, mass0 = m.parcels.n, m.parcels.mass_kg()
+    gas0 = m.gas.gas_mass()
+    run(m, 0.3)
+    assert m.parcels.n == n0 and m.parcels_out == 0
+    assert m.parcels.mass_kg() == mass0
+    assert m.gas.gas_mass() == pytest.approx(gas0, rel=1e-7)
