@@ -42,6 +42,13 @@ class SimulationFailure(RuntimeError):
         return {"step": self.step, "time_s": self.time_s, "what": self.what, "values": self.values}
 
 
+def _finite(report) -> bool:
+    """The model's own flag plus the step's ledger numbers (a NaN anywhere in the gas shows there)."""
+    vals = (report.max_gas_speed_m_s, report.max_parcel_speed_m_s, report.gas_inflow_kg,
+            report.gas_outflow_kg, report.gas_accumulation_kg, report.solids_out_kg)
+    return bool(report.finite) and all(math.isfinite(float(v)) for v in vals)
+
+
 # --------------------------------------------------------------------------- schedules
 class IterationInterval:
     def __init__(self, n: int):
@@ -189,7 +196,7 @@ class Simulation:
         snapshot = m.state() if self.max_retries > 0 else None
         while True:
             report = m.step(dt)
-            if report.finite:
+            if _finite(report):
                 break
             what = (f"non-finite step (max gas speed {report.max_gas_speed_m_s!r} m/s, "
                     f"max parcel speed {report.max_parcel_speed_m_s!r} m/s, dt {dt:.3g} s)")

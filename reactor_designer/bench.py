@@ -1,0 +1,125 @@
+"""Solver throughput: whole steps (deposit, gas solve, parcels) per parcel, in ns.
+
+The default case is a closed bubbling bed: a square box of 1 cm cells, twice as tall as
+wide, 0.5 mm glass beads (2500 kg/m^3) filling the lower half at solids fraction 0.55, air
+blown through the whole bottom at 3 u_mf (0.57 m/s; u_mf 0.19 m/s, Wen & Yu) and a pressure
+outlet on top. The box is sized so that there are about 10 parcels per cell of the grid
+(n_cells = N / 10). ``plant=`` runs a plant's geometry and physics instead, with
+``numerics.n_parcels`` set to each N.
+
+Timing: ``warmup`` steps first (kernel compilation, the bed starting to move), then
+``repeats`` timings of ``steps`` whole steps each (``model.step`` + ``model.stable_dt``),
+pressure solved to the scene's relative tolerance (1e-8 by default, stated in the table);
+the figure is the median over repeats of wall / (steps * parcels).
+"""
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+__all__ = ["bubbling_box_scene", "bench_one", "bench", "format_table", "MODELS"]
+
+MODELS = ("mppic",)
+D_P = 500e-6
+RHO_P = 2500.0
+U_MF = 0.19
+CELL = 0.01
+
+
+def bubbling_box_scene(n_parcels: int, parcels_per_cell: float = 10.0, pressure_tolerance: float = 1e-8,
+                       seed: int = 0):
+    """The closed bubbling bed for ``n_parcels`` (about ``parcels_per_cell`` per grid cell)."""
+    from solver.scene import (Box, GasInlet, GasOutlet, GasProperties, Grid, InitialBed, Numerics,
+                              PatchLocation, Physics, Scene, SolidsMaterial, Vessel)
+    n_cells = max(8.0, n_parcels / parcels_per_cell)
+    nx = max(2, round((n_cells / 2.0) ** (1.0 / 3.0)))
+    nz = max(4, round(n_cells / nx ** 2))
+    lx, lz = nx * CELL, nz * CELL
+    gas = GasProperties(temperature_K=293.15)
+    p_out = 101325.0
+    eps_bed = 0.55
+    h_bed = 0.5 * lz
+    p_in = p_out + eps_bed * RHO_P * 9.80665 * h_bed
+    rho_in = p_in / (gas.specific_gas_constant * gas.temperature_K)
+    mdot = 3.0 * U_MF * lx * lx * rho_in
+    inlet = GasInlet("bottom", PatchLocation(2, -1, (0.0, 0.0, 0.0), "all"), mdot, 293.15)
+    outlet = GasOutlet("top", PatchLocation(2, 1, (0.0, 0.0, lz), "all"), p_out)
+    return Scene(
+        grid=Grid(origin=(-lx / 2, -lx / 2, 0.0), cell_size=(CELL, CELL, CELL), shape=(nx, nx, nz)),
+        vessel=Vessel((Box((-lx / 2, -lx / 2, 0.0), (lx / 2, lx / 2, lz)),)),
+        gas=gas, gas_inlets=(inlet,), outlets=(outlet,),
+        materials=(SolidsMaterial("glass", RHO_P, (D_P,)),),
+        initial_beds=(InitialBed("glass", 0.0, h_bed, eps_bed),),
+        physics=Physics(), name=f"bench_box_{nx}x{nx}x{nz}",
+        numerics=Numerics(end_time_s=10.0, dt_max_s=2e-3, n_parcels=int(n_parcels),
+                          pressure_tolerance=pressure_tolerance, seed=seed))
+
+
+def _plant_scene(plant, n_parcels):
+    from .build import build_scene
+    from .templates import load_plant
+    return build_scene(load_plant(plant, {"numerics.n_parcels": int(n_parcels)}))
+
+
+def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 3, plant=None,
+              pressure_tolerance: float = 1e-8) -> dict:
+    from solver.model import Model
+    scene = _plant_scene(plant, n_parcels) if plant else bubbling_box_scene(n_parcels, pressure_tolerance=pressure_tolerance)
+    model = Model(scene)
+    model.initialize()
+    dt = model.dt_s
+    t0 = time.perf_counter()
+    for _ in range(warmup):
+        r = model.step(dt)
+        dt = model.stable_dt(r)
+    warm_s = time.perf_counter() - t0
+    per = []
+    iters = []
+    for _ in range(repeats):
+        ps = 0
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            n = model.parcels.n
+            r = model.step(dt)
+            dt = model.stable_dt(r)
+            ps += n
+            iters.append(r.pressure_iterations)
+        per.append((time.perf_counter() - t0) * 1e9 / ps)
+    g = scene.grid
+    return {"parcels": model.parcels.n, "cells": g.n_cells, "grid": "x".join(map(str, g.shape)),
+            "parcels_per_cell": model.parcels.n / g.n_cells, "steps": steps, "repeats": repeats,
+            "warmup_s": warm_s, "ns_per_parcel_step": statistics.median(per), "ns_min": min(per),
+            "ns_max": max(per), "pressure_iterations": statistics.mean(iters),
+            "pressure_tolerance": scene.numerics.pressure_tolerance,
+            "ms_per_step": statistics.median(per) * model.parcels.n * 1e-6, "dt_s": dt}
+
+
+def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20, warmup: int = 10,
+          repeats: int = 3, arch: str = "cpu", threads: int | None = None, pressure_tolerance: float = 1e-8,
+          echo=None) -> list[dict]:
+    import solver.runtime
+    if model not in MODELS:
+        raise ValueError(f"--model: {model!r} is not available (available: {', '.join(MODELS)})")
+    solver.runtime.init(arch, threads=threads)
+    rows = []
+    for n in parcels:
+        row = bench_one(int(n), steps, warmup, repeats, plant, pressure_tolerance)
+        row.update(model=model, arch=arch, threads=threads)
+        rows.append(row)
+        if echo:
+            echo(format_table([row], header=not rows[:-1]))
+    return rows
+
+
+def format_table(rows, header=True) -> str:
+    cols = [("model", "{}"), ("parcels", "{:d}"), ("grid", "{}"), ("parcels_per_cell", "{:.1f}"),
+            ("steps", "{:d}"), ("repeats", "{:d}"), ("pressure_iterations", "{:.1f}"),
+            ("pressure_tolerance", "{:.0e}"), ("ms_per_step", "{:.1f}"), ("ns_min", "{:.1f}"),
+            ("ns_max", "{:.1f}"), ("ns_per_parcel_step", "{:.1f}")]
+    lines = []
+    if header:
+        lines.append("  ".join(f"{c:>12}" if c != "pressure_iterations" else f"{'p_iters':>12}" for c, _ in cols))
+    for r in rows:
+        lines.append("  ".join(f"{f.format(r[c]):>12}" for c, f in cols))
+    return "\n".join(lines)

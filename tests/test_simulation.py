@@ -1,0 +1,118 @@
+"""solver.simulation: the clock, schedules, stop criteria and guards on a tiny real bed."""
+import math
+
+import numpy as np
+import pytest
+
+from solver.model import Model
+from solver.simulation import (IterationInterval, Simulation, SimulationFailure, TimeInterval,
+                               WallTimeInterval)
+from tiny import tiny_scene
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return tiny_scene()
+
+
+def fresh(scene, warm=False):
+    m = Model(scene)
+    m.initialize()
+    if warm:   # the first steps of a new model load its kernels: keep them out of wall-clock tests
+        Simulation(m, end_time_s=2 * scene.numerics.dt_initial_s).run()
+    return m
+
+
+def test_time_interval_output_times_are_hit_exactly(scene):
+    m = fresh(scene)
+    sim = Simulation(m, end_time_s=0.05)
+    times = []
+    sim.add_callback("out", lambda s: times.append(s.model.time_s), TimeInterval(0.007))
+    sim.run()
+    expected = [0.007 * k for k in range(1, 8)]
+    assert len(times) == len(expected)
+    assert np.max(np.abs(np.array(times) - expected)) < 1e-15
+    assert m.time_s == 0.05                      # the end time is landed on exactly too
+
+
+def test_iteration_interval_fires_every_n_steps(scene):
+    m = fresh(scene)
+    sim = Simulation(m, end_time_s=0.03)
+    steps = []
+    sim.add_callback("every3", lambda s: steps.append(s.model.step_count), IterationInterval(3))
+    sim.run()
+    assert steps == list(range(3, m.step_count + 1, 3))
+
+
+def test_at_start_and_at_end_callbacks_fire_once(scene):
+    m = fresh(scene)
+    sim = Simulation(m, end_time_s=0.02)
+    seen = []
+    sim.add_callback("edge", lambda s: seen.append(s.model.step_count), IterationInterval(10 ** 9),
+                     at_start=True, at_end=True)
+    sim.run()
+    assert seen == [0, m.step_count]
+
+
+def test_wall_time_limit_stops_the_run(scene):
+    m = fresh(scene, warm=True)
+    sim = Simulation(m, end_time_s=100.0, wall_time_limit_s=0.5)
+    sim.run()
+    assert sim.stop_reason == "wall-time limit"
+    assert 2 * scene.numerics.dt_initial_s < m.time_s < 100.0
+    assert sim.wall_time_s >= 0.5
+
+
+def test_wall_time_interval_fires_on_wall_clock(scene):
+    m = fresh(scene, warm=True)
+    sim = Simulation(m, end_time_s=100.0, wall_time_limit_s=0.6)
+    fired = []
+    sim.add_callback("wall", lambda s: fired.append(s.elapsed_wall_s), WallTimeInterval(0.2))
+    sim.run()
+    assert 1 <= len(fired) <= 3
+    assert all(b - a >= 0.2 for a, b in zip(fired, fired[1:]))
+
+
+def test_stop_flag_ends_the_run_after_the_current_step(scene):
+    m = fresh(scene)
+    sim = Simulation(m, end_time_s=1.0)
+    sim.add_callback("stopper", lambda s: s.stop("enough") if s.model.step_count == 4 else None,
+                     IterationInterval(1))
+    sim.run()
+    assert m.step_count == 4 and sim.stop_reason == "enough"
+
+
+def test_adaptive_dt_follows_model_stable_dt(scene):
+    m = fresh(scene)
+    sim = Simulation(m, end_time_s=0.02)
+    dts = []
+
+    def rec(s):
+        dts.append(s.last_report.dt_s)
+    sim.add_callback("dt", rec, IterationInterval(1))
+    sim.run()
+    assert dts[0] == scene.numerics.dt_initial_s
+    assert max(dts) <= scene.numerics.dt_max_s
+    assert dts[1] > dts[0]                       # grows from the initial step
+
+
+def test_non_finite_step_raises_simulation_failure_with_step_and_time(scene):
+    m = fresh(scene)
+    u = m.gas.u[2].to_numpy()
+    u[2, 2, 5] = np.inf
+    m.gas.u[2].from_numpy(u)
+    sim = Simulation(m, end_time_s=0.01, max_retries=2)
+    with pytest.raises(SimulationFailure) as err:
+        sim.run()
+    f = err.value
+    assert f.step == 1 and f.time_s > 0 and "non-finite" in f.what
+    assert f.values["retries"] == 2              # retried with smaller dt before giving up
+    assert f.values["dt_s"] == pytest.approx(scene.numerics.dt_initial_s / 4)
+
+
+def test_time_interval_next_time_is_strictly_after_now():
+    s = TimeInterval(0.1)
+    assert s.next_time(0.0) == pytest.approx(0.1)
+    assert s.next_time(0.1) == pytest.approx(0.2)
+    assert s.next_time(0.3000000000000001) == pytest.approx(0.4)
+    assert math.isinf(IterationInterval(2).next_time(0.0))
