@@ -124,8 +124,10 @@ def _make_model(scene, arch, threads):
     import solver.runtime
     from solver.model import Model
     from solver.scene import SceneError
+    current = solver.runtime._state.get("arch")
     try:
-        solver.runtime.init(arch, threads=threads)
+        if not (threads is None and current is not None and current[0] == arch.lower()):
+            solver.runtime.init(arch, threads=threads)   # else: keep the process's Taichi as it is
     except ValueError as exc:
         raise RunError(f"--arch: {exc}") from None
     try:
@@ -307,6 +309,7 @@ def _run_one(plant_arg, out: Path, end_time_s, overrides, seed, init_from, arch,
             raise RunError(f"--resume: cannot read {checkpoint_path(out)}: {exc}") from None
         _check_compatible(model, arrays, out)
         model.load_state(_model_arrays(arrays))
+        model.interphase.deposit()       # diagnostics of the loaded parcels (the step redoes it)
         _restore_rng(model, ck_meta)
         resume_arrays = arrays
         window_start, rule = cfg["window_start_s"], cfg["averaging_rule"]
@@ -345,6 +348,7 @@ def _run_one(plant_arg, out: Path, end_time_s, overrides, seed, init_from, arch,
             raise RunError(f"--init-from: cannot read {checkpoint_path(src)}: {exc}") from None
         _check_compatible(model, init_arrays, src)
         model.load_state(_model_arrays(init_arrays))
+        model.interphase.deposit()
         model.time_s, model.step_count = 0.0, 0
         model.solids_out_kg, model.parcels_out = 0.0, 0
         model.initial_solids_kg = model.solids_inventory_kg()

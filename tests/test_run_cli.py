@@ -1,0 +1,205 @@
+"""`reactor-designer run` / `report` end to end on a tiny override of the demo plant.
+
+Runs go through the real CLI in subprocesses on one thread (bit-reproducible), so the
+resume test can kill one with SIGKILL at a moment of its choosing.
+"""
+import json
+import math
+import os
+import pathlib
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pandas as pd
+import pytest
+
+from tiny import TINY, tiny_sets
+
+COST_KEYS = {"provenance", "wall_time_s", "ns_per_parcel_step"}
+
+
+def cli(*args, check=None, timeout=600):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    p = subprocess.run([sys.executable, "-m", "reactor_designer", *map(str, args)], capture_output=True, text=True,
+                       timeout=timeout, env=env)
+    if check is not None:
+        assert p.returncode == check, p.stderr[-3000:]
+    return p
+
+
+def run_tiny(out, *extra, check=0):
+    return cli("run", "demo", "--out", out, *tiny_sets(), "--threads", "1", "--quiet", *extra, check=check)
+
+
+def load(d):
+    return json.loads((pathlib.Path(d) / "summary.json").read_text())
+
+
+def finite_numbers(obj):
+    if isinstance(obj, dict):
+        for v in obj.values():
+            yield from finite_numbers(v)
+    elif isinstance(obj, list):
+        for v in obj:
+            yield from finite_numbers(v)
+    elif isinstance(obj, float):
+        yield obj
+
+
+def without_cost(s):
+    return {k: v for k, v in s.items() if k not in COST_KEYS}
+
+
+@pytest.fixture(scope="module")
+def base_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "base"
+    run_tiny(out)
+    return out
+
+
+def test_run_writes_summary_results_and_report(base_run):
+    for name in ("summary.json", "results.h5", "report.xlsx", "checkpoints/checkpoint.h5"):
+        assert (base_run / name).is_file(), name
+    s = load(base_run)
+    for key in ("plant", "provenance", "simulated_time_s", "averaging_window_s", "wall_time_s", "steps",
+                "n_parcels", "ns_per_parcel_step", "pressure_drop_Pa", "pressure_drop_rows_Pa",
+                "pressure_drop_std_Pa", "bed_height_m", "solids_inventory_kg", "axial_profile", "mass_balance",
+                "uncertainty", "effects", "solids_model", "drag_model"):
+        assert key in s, key
+    assert "failure" not in s
+    assert s["plant"] == "demo" and s["solids_model"] == "mppic" and s["effects"] == []
+    assert s["provenance"]["seed"] == 0 and s["provenance"]["overrides"]["numerics.cell_size"] == "2 cm"
+    assert all(math.isfinite(x) for x in finite_numbers(without_cost(s)))
+    assert abs(s["mass_balance"]["gas"]["relative_error"]) < 1e-6
+    xl = pd.read_excel(base_run / "report.xlsx", sheet_name=None)
+    assert set(xl) == {"summary", "axial_profile"}
+    assert len(xl["axial_profile"]) == len(s["axial_profile"])
+
+
+def test_summary_numbers_equal_what_results_h5_holds(base_run):
+    s = load(base_run)
+    with h5py.File(base_run / "results.h5", "r", libver="latest", swmr=True) as f:
+        t = f["series/time_s"][...]
+        win = t > s["averaging_window_s"][0] + 1e-12
+        assert s["simulated_time_s"] == t[-1] == pytest.approx(0.3, abs=1e-15)
+        for q in ("pressure_drop_Pa", "pressure_drop_rows_Pa", "bed_height_m", "solids_inventory_kg"):
+            assert s[q] == float(np.mean(f[f"series/{q}"][...][win])), q
+        assert s["pressure_drop_std_Pa"] == float(np.std(f["series/pressure_drop_Pa"][...][win], ddof=1))
+        assert s["n_parcels"] == int(f["series/n_parcels"][-1])
+        assert s["steps"] == int(f["series/step"][-1])
+        prof = f["series/axial_solids_fraction"][...][win].mean(axis=0)
+        assert [p["solids_fraction"] for p in s["axial_profile"]] == [float(x) for x in prof]
+        assert s["mass_balance"]["gas"]["in_kg"] == float(np.sum(f["series/gas_in_kg"][...][win]))
+        # samples every output_interval / 5, exactly; mean fields over the window
+        assert np.allclose(np.diff(t), 0.01, rtol=0, atol=1e-15)
+        assert f["fields/mean/eps_s"].shape == tuple(f["grid/shape"][...])
+        assert int(f["fields/mean/n_samples"][()]) == int(win.sum())
+        assert np.all(np.isfinite(f["fields/mean/u_g"][...]))
+        assert f["parcels/offset"][-1] == f["parcels/x"].shape[0] > 0
+
+
+def test_report_recomputes_the_same_summary(base_run, tmp_path):
+    d = tmp_path / "copy"
+    shutil.copytree(base_run, d)
+    (d / "summary.json").unlink()
+    (d / "report.xlsx").unlink()
+    cli("report", d, check=0)
+    assert without_cost(load(d)) == without_cost(load(base_run))
+    assert (d / "report.xlsx").is_file()
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["run", "no_such_plant", "--quiet"], "no_such_plant"),
+    (["run", "demo", "--set", "materials.glass_beads.size.mono=-1 mm", "--quiet"], "materials.glass_beads"),
+    (["run", "demo", "--end-time", "-1", "--quiet"], "--end-time"),
+    (["run", "demo", "--arch", "tpu", "--quiet"], "--arch"),
+    (["run", "demo", "--resume", "--quiet"], "--resume"),
+    (["run", "demo", "--init-from", "/nonexistent/run", "--quiet"], "--init-from"),
+    (["run", "demo", "--replicates", "0", "--quiet"], "--replicates"),
+])
+def test_bad_input_exits_1_with_one_line_and_no_dir_left(tmp_path, args, fragment):
+    out = tmp_path / "out"
+    p = cli(*args, "--out", out)
+    assert p.returncode == 1, p.stderr
+    assert fragment in p.stderr
+    assert "Traceback" not in p.stderr
+    assert not out.exists()
+
+
+def test_run_refuses_a_non_empty_out_dir(base_run):
+    p = run_tiny(base_run, check=1)
+    assert "--out" in p.stderr and "--resume" in p.stderr
+
+
+def test_resume_after_sigkill_ends_with_the_same_summary(base_run, tmp_path):
+    out = tmp_path / "killed"
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen([sys.executable, "-m", "reactor_designer", "run", "demo", "--out", str(out),
+                             *tiny_sets(), "--threads", "1", "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    ck = out / "checkpoints" / "checkpoint.h5"
+    deadline = time.time() + 300
+    while not ck.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.7)                       # past the first checkpoint, mid-way to the next
+    assert proc.poll() is None, "the run finished before it could be killed"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (out / "summary.json").exists()
+    cli("run", "demo", "--out", out, "--resume", "--threads", "1", "--quiet", check=0)
+    assert without_cost(load(out)) == without_cost(load(base_run))
+    with h5py.File(out / "results.h5", "r", libver="latest", swmr=True) as a, \
+            h5py.File(base_run / "results.h5", "r", libver="latest", swmr=True) as b:
+        assert np.array_equal(a["series/time_s"][...], b["series/time_s"][...])
+        assert np.array_equal(a["series/pressure_drop_Pa"][...], b["series/pressure_drop_Pa"][...])
+        assert np.array_equal(a["parcels/x"][...], b["parcels/x"][...])
+
+
+def test_init_from_starts_at_time_zero_from_the_final_state(base_run, tmp_path):
+    out = tmp_path / "from_base"
+    cli("run", "demo", "--out", out, *tiny_sets(), "--end-time", "0.05", "--init-from", base_run,
+        "--threads", "1", "--quiet", check=0)
+    s = load(out)
+    assert s["simulated_time_s"] == pytest.approx(0.05, abs=1e-15)
+    assert s["provenance"]["init_from"] == str(base_run)
+    with h5py.File(out / "results.h5", "r", libver="latest", swmr=True) as a, \
+            h5py.File(base_run / "checkpoints" / "checkpoint.h5", "r") as ck:
+        assert a["series/time_s"][0] == 0.0 and a["series/step"][0] == 0
+        n0 = int(a["parcels/n_total"][0])
+        stride = int(a["parcels/stride"][0])
+        x_final = ck["parcels/x"][...]
+        assert n0 == len(x_final)
+        assert np.array_equal(a["parcels/x"][: a["parcels/offset"][1]], x_final[::stride].astype(np.float32))
+
+
+def test_end_time_before_the_averaging_window_averages_the_last_half(tmp_path):
+    out = tmp_path / "short"
+    p = run_tiny(out, "--end-time", "0.06")
+    assert "last half" in p.stderr
+    s = load(out)
+    assert s["averaging_window_s"] == [pytest.approx(0.03), pytest.approx(0.06)]
+    assert s["averaging_window_rule"] == "last half of the run"
+
+
+def test_python_run_entry_returns_the_summary(tmp_path):
+    import reactor_designer as rd
+    plant = rd.load_plant("demo", TINY)
+    s = rd.run(plant, tmp_path / "py", end_time_s=0.04)
+    assert s == json.loads((tmp_path / "py" / "summary.json").read_text())
+    assert s["simulated_time_s"] == pytest.approx(0.04, abs=1e-15)
+
+
+@pytest.mark.slow
+def test_pseudo2d_bed_pressure_drop_equals_its_weight_through_the_cli(tmp_path):
+    out = tmp_path / "p2d"
+    cli("run", "bubbling_bed_pseudo2d", "--out", out, "--end-time", "3", "--set", "physics.solids_model=mppic",
+        "--quiet", check=0, timeout=3600)
+    s = load(out)
+    d, rho_p, rho_g = 1.2e-3, 1000.0, 1.2
+    weight = 9240 * math.pi / 6 * d ** 3 * rho_p * 9.80665 * (1 - rho_g / rho_p) / (0.044 * 0.010)
+    assert s["pressure_drop_Pa"] == pytest.approx(weight, rel=0.03)
