@@ -249,6 +249,12 @@ def _simulate(out, plant_name, scene, model, run_meta, window_start, rule, resum
     except SimulationFailure as exc:
         writer.flush()
         failure = exc.as_dict()
+        vals = failure.get("values", {})
+        bad = [k for k, v in vals.items() if isinstance(v, float) and not math.isfinite(v)]
+        failure["field"] = bad[0] if bad else None
+        failure["cell"] = None           # the model does not report the cell yet
+        failure["values"] = {k: (v if not isinstance(v, float) or math.isfinite(v) else repr(v))
+                             for k, v in vals.items()}
         failure["last_good_checkpoint"] = str(ck_path) if ck_path.exists() else None
     finally:
         for sig, h in old.items():

@@ -203,3 +203,25 @@ def test_pseudo2d_bed_pressure_drop_equals_its_weight_through_the_cli(tmp_path):
     d, rho_p, rho_g = 1.2e-3, 1000.0, 1.2
     weight = 9240 * math.pi / 6 * d ** 3 * rho_p * 9.80665 * (1 - rho_g / rho_p) / (0.044 * 0.010)
     assert s["pressure_drop_Pa"] == pytest.approx(weight, rel=0.03)
+
+
+def test_a_non_finite_step_stops_the_run_with_failure_in_the_summary(tmp_path, monkeypatch):
+    import reactor_designer as rd
+    from reactor_designer.runner import RunFailed
+    from solver.model import Model
+    original = Model.step
+
+    def step(self, dt):            # a real non-finite gas state from the 6th step on
+        if self.step_count == 5:
+            u = self.gas.u[2].to_numpy()
+            u[2, 2, 5] = np.inf
+            self.gas.u[2].from_numpy(u)
+        return original(self, dt)
+    monkeypatch.setattr(Model, "step", step)
+    with pytest.raises(RunFailed):
+        rd.run(rd.load_plant("demo", TINY), tmp_path / "bad", end_time_s=0.04)
+    s = load(tmp_path / "bad")
+    f = s["failure"]
+    assert f["step"] == 6 and f["time_s"] > 0 and "non-finite" in f["what"]
+    assert f["field"] == "max_gas_speed_m_s" and f["last_good_checkpoint"] is None
+    assert (tmp_path / "bad" / "report.xlsx").is_file()
