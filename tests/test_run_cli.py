@@ -225,3 +225,14 @@ def test_a_non_finite_step_stops_the_run_with_failure_in_the_summary(tmp_path, m
     assert f["step"] == 6 and f["time_s"] > 0 and "non-finite" in f["what"]
     assert f["field"] == "max_gas_speed_m_s" and f["last_good_checkpoint"] is None
     assert (tmp_path / "bad" / "report.xlsx").is_file()
+
+
+def test_replicates_run_each_seed_and_report_the_spread(tmp_path):
+    import reactor_designer as rd
+    s = rd.run("demo", tmp_path / "reps", end_time_s=0.04, overrides=dict(TINY), replicates=2, warn=lambda m: None)
+    assert s["replicates"]["seeds"] == [0, 1]
+    for k in range(2):
+        assert (tmp_path / "reps" / f"replicate_{k}" / "results.h5").is_file()
+    a, b = (load(tmp_path / "reps" / f"replicate_{k}") for k in range(2))
+    assert s["pressure_drop_Pa"] == pytest.approx((a["pressure_drop_Pa"] + b["pressure_drop_Pa"]) / 2)
+    assert s["uncertainty"]["replicates"]["pressure_drop_Pa"] > 0
