@@ -166,6 +166,14 @@ def _select_patch_faces(grid, outward: np.ndarray, loc: PatchLocation, taken: np
         sel = (dist <= 1.5 * h + 1e-12)
         for b, hw in zip(others, loc.half_widths):
             sel &= np.abs(fc[:, b] - loc.center[b]) <= hw + 1e-12
+    if not sel.any() and loc.shape != "all":
+        # a port narrower than a cell (e.g. a vortex unit's slots): its nearest boundary face
+        # carries the whole flow, so mass enters exactly; the jet is a sub-grid source there
+        d2 = dist ** 2 + sum((fc[:, b] - loc.center[b]) ** 2 for b in others)
+        k = int(np.argmin(d2))
+        if d2[k] <= (2.0 * max(grid.cell_size)) ** 2:
+            sel = np.zeros(len(cand), dtype=bool)
+            sel[k] = True
     return cand[sel]
 
 

@@ -16,6 +16,7 @@ Shared by every solids model. Kernels:
   gathers all three in one trilinear pass per axis. At boundary faces the pressure
   gradient is taken from the adjacent interior face (the gas momentum is not solved on
   walls and inlets); the stress gradient is zero there (walls act by reflection).
+* ``deposit_volume``: the solids fraction alone, for the packing projection.
 * ``interp_cell`` / ``interp_face`` (``ti.func``): trilinear interpolation with the same fold.
 
 Solids velocity statistics are volume-weighted (mass-weighted for a single density).
@@ -31,7 +32,7 @@ f32, f64 = ti.f32, ti.f64
 
 @ti.data_oriented
 class Interphase:
-    def __init__(self, gas, parcels, eps_g_min: float = 0.2):
+    def __init__(self, gas, parcels, eps_g_min: float = 0.2, mean_velocity_field: bool = False):
         self.g = gas
         self.pc = parcels
         n = gas.shape
@@ -39,7 +40,10 @@ class Interphase:
         self.eps_s = ti.field(f64, shape=n)
         self.s_vol = ti.field(f64, shape=n)
         self.s_vol_v = ti.Vector.field(3, f64, shape=n)
-        self.vol_v = ti.Vector.field(3, f64, shape=n)      # trilinear: eps_s-weighted velocity
+        # trilinear eps_s-weighted velocity, only for models that interpolate the mean solids
+        # velocity to parcels (Snider's explicit stress); 24 atomic adds per parcel otherwise saved
+        self.mean_velocity_field = bool(mean_velocity_field)
+        self.vol_v = ti.Vector.field(3, f64, shape=n if mean_velocity_field else (1, 1, 1))
         self.s_vol_v2 = ti.Vector.field(3, f64, shape=n)
         self.s_wd2 = ti.field(f64, shape=n)
         self.s_wd3 = ti.field(f64, shape=n)
@@ -103,10 +107,15 @@ class Interphase:
     @ti.func
     def interp_face(self, a: ti.template(), x, own):
         """Trilinear interpolation of ``face[a]`` (a 3-vector per face) to x."""
+        return self.interp_face_field(self.face[a], a, x, own, ti.Vector([0.0, 0.0, 0.0], dt=f32))
+
+    @ti.func
+    def interp_face_field(self, fld: ti.template(), a: ti.template(), x, own, zero):
+        """Trilinear interpolation of any face field of axis a to x (``zero`` sets the type)."""
         g = self.g
         ea = ti.Vector([0, 0, 0])
         ea[a] = 1
-        val = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+        val = zero
         for c in ti.static(range(8)):
             J = ti.Vector([0, 0, 0])
             wgt = 1.0
@@ -126,7 +135,7 @@ class Interphase:
                 valid = g.is_fluid(K - ea) == 1 or g.is_fluid(K) == 1
             if not valid:
                 K = own if J[a] <= own[a] else own + ea
-            val += ti.cast(wgt, f32) * self.face[a][K]
+            val += ti.cast(wgt, f32) * fld[K]
         return val
 
     # ------------------------------------------------------------------ deposition
@@ -139,11 +148,15 @@ class Interphase:
             g.k_drag_us[I] = ti.Vector([0.0, 0.0, 0.0])
             self.s_vol[I] = 0.0
             self.s_vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
-            self.vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
             self.s_vol_v2[I] = ti.Vector([0.0, 0.0, 0.0])
             self.s_wd2[I] = 0.0
             self.s_wd3[I] = 0.0
             self.count[I] = 0
+
+    @ti.kernel
+    def _clear_mean_velocity(self):
+        for I in ti.grouped(self.vol_v):
+            self.vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
 
     @ti.kernel
     def _deposit(self, n: ti.i32):
@@ -164,7 +177,8 @@ class Interphase:
                     self.eps_s[J] += vol * wgt * inv_v
                     g.k_drag[J] += k * wgt * inv_v
                     g.k_drag_us[J] += k * wgt * inv_v * v
-                    self.vol_v[J] += vol * wgt * inv_v * v
+                    if ti.static(self.mean_velocity_field):
+                        self.vol_v[J] += vol * wgt * inv_v * v
                 self.s_vol[own] += vol
                 self.s_vol_v[own] += vol * v
                 self.s_vol_v2[own] += vol * v * v
@@ -183,6 +197,8 @@ class Interphase:
 
     def deposit(self):
         self._clear()
+        if self.mean_velocity_field:
+            self._clear_mean_velocity()
         if self.pc.n:
             self._deposit(self.pc.n)
         self._finish_cells()
@@ -225,3 +241,23 @@ class Interphase:
     def face_data(self, tau):
         for a in range(3):
             self._face_data(a, tau)
+
+    @ti.kernel
+    def _deposit_volume(self, n: ti.i32):
+        pc = self.pc
+        inv_v = ti.static(self.inv_volume)
+        for I in ti.grouped(self.eps_s):
+            self.eps_s[I] = 0.0
+        for p in range(n):
+            if pc.cell[p] >= 0:
+                x = pc.x[p]
+                d = ti.cast(pc.d[p], f64)
+                vol = ti.cast(pc.w[p], f64) * (math.pi / 6.0) * d * d * d
+                own = self.own_cell(x)
+                for c in ti.static(range(8)):
+                    J, wgt = self.corner_cell(x, own, c)
+                    self.eps_s[J] += vol * wgt * inv_v
+
+    def deposit_volume(self):
+        """Solids fraction alone (the packing projection's predicted state)."""
+        self._deposit_volume(self.pc.n)

@@ -6,7 +6,9 @@ A step, in order (MP-PIC; architecture.md):
 2. gas step: momentum predictor with implicit drag, pressure correction to the mass
    tolerance, velocity and density update (``solver.gas``);
 3. solid stress on the grid, face data (gas velocity, pressure and stress gradients);
-4. parcels: semi-implicit drag, bounded stress correction, damping, move, walls, outlets;
+4. parcels: semi-implicit drag, damping, move, walls, outlets; then the solid stress: the
+   explicit bounded correction inside the push, or the implicit packing projection
+   (predicted positions deposited, packing equation solved, parcels corrected);
 5. effects in their slots;
 6. ledgers and guards: gas mass, solids mass, NaN and overpacking checks; next dt.
 
@@ -68,7 +70,8 @@ class Model:
         n0 = 0 if self._seed is None else len(self._seed["d"])
         capacity = max(16, int(np.ceil(n0 * num.parcel_capacity_factor)) + 16)
         self.parcels = ParcelStore(capacity, scene.grid.shape, scene.grid.origin, scene.grid.cell_size)
-        self.interphase = Interphase(self.gas, self.parcels)
+        self.interphase = Interphase(self.gas, self.parcels,
+                                     mean_velocity_field=scene.physics.mppic.stress_treatment == "snider")
         self.solids = MPPIC(scene, self.gas, self.parcels, self.interphase)
         self.fields = {name: True for name in effects_mod.BASE_FIELDS}
         self.effects = [cls(self) for cls in effect_classes]
@@ -131,6 +134,7 @@ class Model:
         self.solids.removed_mass[None] = 0.0
         self.solids.removed_count[None] = 0
         self.solids.push(dt)
+        self.solids.correct(dt)
         for e in self.effects:
             if hasattr(e, "after_parcels"):
                 e.after_parcels(self, dt)
@@ -145,7 +149,8 @@ class Model:
         vmax = self.gas_solver.max_velocity()
         report = StepReport(dt, led.inflow_kg, led.outflow_kg, led.accumulation_kg, led.iterations, led.converged,
                             out_kg, out_n, float(self.solids.max_speed[None]), float(self.solids.max_travel[None]),
-                            vmax, bool(np.isfinite(vmax) and np.isfinite(self.solids.max_speed[None])))
+                            vmax, bool(np.isfinite(vmax) and np.isfinite(self.solids.max_speed[None])
+                                       and self.solids.nonfinite[None] == 0 and np.isfinite(led.accumulation_kg)))
         self.last_report = report
         return report
 

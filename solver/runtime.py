@@ -41,3 +41,11 @@ def init(arch: str = "cpu", threads: int | None = None, device_memory_GB: float 
     ti.init(**kwargs)
     _state["arch"] = key
     return arch
+
+
+def current() -> dict | None:
+    """The Taichi set-up in use ({"arch", "threads", "device_memory_GB", "debug"}), or None."""
+    key = _state["arch"]
+    if key is None:
+        return None
+    return dict(zip(("arch", "threads", "device_memory_GB", "debug"), key))

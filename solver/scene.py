@@ -340,7 +340,9 @@ class MPPICParams:
     tau_s = P_s eps_s^b / max(eps_cp - eps_s, eps_reg (1 - eps_s)).
     ``e_correction``: restitution of the bounded stress-driven velocity correction;
     ``e_wall``: wall restitution; ``damping`` toggles O'Rourke–Snider collision damping
-    and return-to-isotropy.
+    and ``isotropy`` the return-to-isotropy. ``stress_treatment``: ``implicit`` (packing
+    correction solved on the grid, the default) or ``snider`` (the explicit bounded
+    velocity correction of Snider 2001).
     """
 
     P_s_Pa: float = 1.0
@@ -351,8 +353,11 @@ class MPPICParams:
     e_wall: float = 0.9
     damping: bool = True
     isotropy: bool = True
+    stress_treatment: str = "implicit"
 
     def __post_init__(self):
+        _require(self.stress_treatment in ("implicit", "snider"), "physics.mppic.stress_treatment",
+                 self.stress_treatment, "must be implicit or snider")
         _require(self.P_s_Pa > 0, "physics.mppic.P_s", self.P_s_Pa, "must be positive")
         _require(self.b_exponent >= 1, "physics.mppic.b", self.b_exponent, "must be >= 1")
         _require(0.3 <= self.eps_cp < 0.75, "physics.mppic.eps_cp", self.eps_cp, "must lie in [0.3, 0.75)")

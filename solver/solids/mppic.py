@@ -8,27 +8,26 @@ Per parcel, each step, after the gas step:
    ``D = beta / (eps_s rho_p)`` from the scene's drag law, eps_s capped below close pack.
    D is kept for the next step's deposition, where the gas sees it implicitly.
 3. Solid stress (Harris & Crighton 1994) ``tau = P_s eps_s^b / max(eps_cp - eps_s,
-   eps_reg (1 - eps_s))`` acts through a bounded velocity correction instead of a force, so
-   no time step follows from its singular wave speed (Snider 2001, eqs. 39-41): per
-   direction the stress-driven change ``du = -dt dtau/dx / (rho_p eps_s (1 + dt D))`` is
-   applied only toward lower stress and limited to ``(1 + e)`` times the parcel's slip
-   against the solids it packs against, ``e`` the correction restitution: the larger of the
-   slip against the mean solids velocity interpolated to the parcel and against the mean
-   velocity of the neighbour cell on the high-stress side (a wall being solids at rest).
-   The second reference lets a stopping front travel a cell per step, so a bed that falls
-   as a block onto a distributor stops at close pack instead of compacting through it. Where the local solids fraction exceeds close pack the parcel is also
-   shifted down the stress gradient by up to ``0.5 h (eps_s - eps_cp) / eps_s`` (a
-   displacement that carries no momentum): the slip-bounded correction only resists
-   compaction and cannot expand a region packed past eps_cp as a block (an impact, a
-   collapse), so without this relief such regions would stay overpacked.
+   eps_reg (1 - eps_s))``, singular at close pack, so no time step follows from its wave
+   speed. Two treatments (``physics.mppic.stress_treatment``):
+   * ``implicit`` (default): the packing correction velocity solved on the grid
+     (``solver.solids.packing``) is added to the parcel velocity; it keeps dense regions at
+     or below close pack at any dt, also when a bed lands as a block;
+   * ``snider``: Snider 2001, eqs. 39-41, as MFiX-PIC reads them: per direction the
+     stress-driven change ``du = -dt dtau/dx / (rho_p eps_s (1 + dt D))`` is applied only
+     toward lower stress and limited to ``(1 + e)`` times the parcel's slip against the
+     mean solids velocity interpolated to the parcel, ``e`` the correction restitution.
+     It resists compaction by relative motion only, so a bed that lands as a block (a
+     start-up below close pack, a collapse) compacts well past eps_cp before it stops.
 4. Collision damping (O'Rourke & Snider 2010, eq. 48): relaxation toward the local mean
    solids velocity at the rate
    ``1/tau_D = 16/sqrt(3 pi) eps_s sigma / r_32 g_0 eta (1 - eta)``,
-   ``eta = (1 + e)/2``, ``g_0 = eps_cp / (eps_cp - eps_s)`` (capped at 100), sigma the
+   ``eta = (1 + e)/2``, ``g_0 = eps_cp / (eps_cp - eps_s)`` (capped at 1e4), sigma the
    per-direction velocity spread, r_32 the Sauter radius; implicit, so stable at any dt.
-5. Return to isotropy (O'Rourke & Snider 2012): the velocity fluctuation of each direction
-   relaxes toward the cell's mean variance at the same collision rate (the total
-   fluctuation energy of the cell is kept).
+5. Return to isotropy (after O'Rourke & Snider 2012, deterministic rather than their
+   stochastic form): the velocity fluctuation of each direction is rescaled toward the
+   cell's mean variance at the same collision rate, by a factor kept within [0.8, 1.25]
+   per step (an unbounded factor would blow a nearly still direction up).
 6. Move (positions in f64), reflect at walls with the wall restitution (normal component),
    wrap periodic axes, remove parcels crossing an outlet face (counted with their mass).
 
@@ -40,6 +39,7 @@ import taichi as ti
 
 from .. import drag
 from ..grid import INTERIOR, OUTLET
+from .packing import ImplicitPacking
 
 f32, f64 = ti.f32, ti.f64
 
@@ -61,14 +61,14 @@ class MPPIC:
         self.e_corr = float(prm.e_correction)
         self.e_wall = float(prm.e_wall)
         self.damping = bool(prm.damping)
-        # overpacking relief: fraction of a cell per step by which an overpacked region is
-        # allowed to expand along -grad(tau) (the bounded correction alone cannot expand it)
-        self.relief = float(__import__("os").environ.get("RD_RELIEF", "0.5"))
+        self.implicit = prm.stress_treatment == "implicit"
+        self.packing = ImplicitPacking(scene, gas, interphase) if self.implicit else None
         self.isotropy = bool(prm.isotropy)
         spec = scene.physics.drag
         self.drag_model = spec.model
         self.beta = drag.beta_func(spec.model)
-        self.filter_size = float(spec.params.get("filter_size_m", gas.cell_volume ** (1.0 / 3.0)))
+        # filtered laws: the filter width (m), by default the cell size (cube root of its volume)
+        self.filter_size = float(spec.params.get("filter_size", spec.params.get("filter_size_m", gas.cell_volume ** (1.0 / 3.0))))
         mats = scene.materials
         self.sphericity = float(mats[0].sphericity) if mats else 1.0
         self.tau = ti.field(f64, shape=gas.shape)
@@ -76,6 +76,7 @@ class MPPIC:
         self.removed_count = ti.field(ti.i32, shape=())
         self.max_speed = ti.field(f64, shape=())
         self.max_travel = ti.field(f64, shape=())
+        self.nonfinite = ti.field(ti.i32, shape=())
 
     # ------------------------------------------------------------------ grid-side
     @ti.kernel
@@ -140,7 +141,6 @@ class MPPIC:
         eta = (1.0 + self.e_corr) * 0.5
         damp_fac = ti.cast(16.0 / math.sqrt(3.0 * math.pi) * eta * (1.0 - eta), f32)
         hmin = ti.min(g.h[0], ti.min(g.h[1], g.h[2]))
-        relief_fac = ti.cast(self.relief * hmin, f32)
         for p in range(n):
             if pc.cell[p] >= 0:
                 x = pc.x[p]
@@ -166,32 +166,25 @@ class MPPIC:
                 D = beta / (es_d * rp)
                 acc = grav - gp / rp
                 vt = (v + dtf * (D * ug + acc)) / (1.0 + dtf * D)
-                # bounded stress-driven correction (Snider 2001, eqs. 39-41), against the
-                # mean solids velocity interpolated to the parcel
                 es_c = ti.cast(ip.eps_s[own], f32)
                 vol_c = ip.s_vol[own]
                 us = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                 if vol_c > 0.0:
                     us = ti.cast(ip.s_vol_v[own] / vol_c, f32)
-                es_p = ti.cast(ip.interp_cell(ip.eps_s, x, own), f32)
-                shift = ti.Vector([0.0, 0.0, 0.0], dt=f32)
-                if es_p > 1e-8:
-                    usp = ti.cast(ip.mean_solids_velocity(x, own), f32)
-                    du = -dtf * gt / (rp * es_p * (1.0 + dtf * D))
-                    sv = usp - vt
-                    for a in ti.static(range(3)):
-                        corr = 0.0
-                        if gt[a] <= 0.0:
-                            corr = ti.max(ti.min(du[a], enp1 * sv[a]), 0.0)
-                        else:
-                            corr = ti.min(ti.max(du[a], enp1 * sv[a]), 0.0)
-                        vt[a] += corr
-                    # overpacked: shift the parcel down the stress gradient (a displacement,
-                    # no momentum), enough to remove the excess within a few steps
-                    if es_p > eps_cp:
-                        reach = relief_fac * (es_p - eps_cp) / es_p
+                if ti.static(not self.implicit):
+                    # bounded stress-driven correction (Snider 2001, eqs. 39-41)
+                    es_p = ti.cast(ip.interp_cell(ip.eps_s, x, own), f32)
+                    if es_p > 1e-8:
+                        usp = ti.cast(ip.mean_solids_velocity(x, own), f32)
+                        du = -dtf * gt / (rp * es_p * (1.0 + dtf * D))
+                        sv = usp - vt
                         for a in ti.static(range(3)):
-                            shift[a] = ti.min(ti.max(du[a] * dtf, -reach), reach)
+                            corr = 0.0
+                            if gt[a] <= 0.0:
+                                corr = ti.max(ti.min(du[a], enp1 * sv[a]), 0.0)
+                            else:
+                                corr = ti.min(ti.max(du[a], enp1 * sv[a]), 0.0)
+                            vt[a] += corr
                 # collision damping and return to isotropy
                 if ti.static(self.damping):
                     cnt = ip.count[own]
@@ -199,7 +192,7 @@ class MPPIC:
                         mean_v2 = ti.cast(ip.s_vol_v2[own] / vol_c, f32)
                         var = ti.max(mean_v2 - us * us, 0.0)
                         r32 = ti.cast(0.5 * ip.s_wd3[own] / ip.s_wd2[own], f32)
-                        g0 = eps_cp / ti.max(eps_cp - es_c, 0.01 * eps_cp)
+                        g0 = eps_cp / ti.max(eps_cp - es_c, 1e-4 * eps_cp)
                         if g0 < 1.0:
                             g0 = 1.0
                         for a in ti.static(range(3)):
@@ -211,11 +204,17 @@ class MPPIC:
                             rate_m = damp_fac * es_c * ti.sqrt(vbar) / r32 * g0
                             fblend = ti.min(dtf * rate_m, 1.0)
                             for a in ti.static(range(3)):
+                                # a deterministic rescaling of the fluctuation; bounded, since a
+                                # nearly still direction cannot take the energy of the others at once
                                 if var[a] > 1e-12:
                                     scale = ti.sqrt(((1.0 - fblend) * var[a] + fblend * vbar) / var[a])
+                                    scale = ti.min(ti.max(scale, 0.8), 1.25)
                                     vt[a] = us[a] + (vt[a] - us[a]) * scale
                 pc.drag_rate[p] = D
-                x_new = x + ti.cast(vt, f64) * dt + ti.cast(shift, f64)
+                if not (ti.abs(vt).max() < 1e30):       # catches NaN and inf: the step is refused
+                    self.nonfinite[None] += 1
+                    vt = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+                x_new = x + ti.cast(vt, f64) * dt
                 xw, vw, left = self._move_with_walls(p, x, x_new, vt)
                 if left == 1:
                     pc.cell[p] = -1
@@ -232,8 +231,64 @@ class MPPIC:
     def push(self, dt: float):
         self.max_speed[None] = 0.0
         self.max_travel[None] = 0.0
+        self.nonfinite[None] = 0
         if self.pc.n:
             self._push(self.pc.n, dt)
+
+
+    @ti.kernel
+    def _correct(self, n: ti.i32, dt: ti.f64):
+        """Apply the packing velocity at the predicted positions: it may stop a parcel and
+        bounce it back with at most the correction restitution, never speed it up
+        (contacts take energy, they give none); only where the predicted state is
+        overpacked may it push parcels out of rest, by at most what removes the excess
+        within a few steps. Positions move with the applied change."""
+        pc = self.pc
+        ip = self.ip
+        ecorr = ti.cast(self.e_corr, f32)
+        eps_cp = ti.cast(self.eps_cp, f32)
+        hmin = ti.min(self.g.h[0], ti.min(self.g.h[1], self.g.h[2]))
+        relief_speed = ti.cast(0.5 * hmin / dt, f32)
+        for p in range(n):
+            if pc.cell[p] >= 0:
+                x = pc.x[p]
+                v = pc.v[p]
+                own = ip.own_cell(x)
+                uc = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+                for a in ti.static(range(3)):
+                    uc[a] = ip.interp_face_field(self.packing.uc[a], a, x, own, ti.cast(0.0, f32))
+                es_p = ti.cast(ip.interp_cell(ip.eps_s, x, own), f32)
+                push = ti.cast(0.0, f32)
+                if es_p > eps_cp:
+                    push = relief_speed * (es_p - eps_cp) / es_p
+                vn = v
+                for a in ti.static(range(3)):
+                    if uc[a] * v[a] < 0.0:
+                        if v[a] > 0.0:
+                            vn[a] = ti.max(v[a] + uc[a], -ecorr * v[a])
+                        else:
+                            vn[a] = ti.min(v[a] + uc[a], -ecorr * v[a])
+                    else:
+                        vn[a] = v[a] + ti.min(ti.max(uc[a], -push), push)
+                dv = vn - v
+                if dv.norm() > 0.0:
+                    xw, vw, left = self._move_with_walls(p, x, x + ti.cast(dv, f64) * dt, vn)
+                    if left == 1:
+                        pc.cell[p] = -1
+                        self.removed_mass[None] += ti.cast(pc.w[p], f64) * ti.cast(pc.rho[p], f64) * (math.pi / 6.0) * ti.cast(pc.d[p], f64) ** 3
+                        self.removed_count[None] += 1
+                    else:
+                        pc.x[p] = xw
+                        pc.v[p] = vw
+                        pc.cell[p] = pc.cell_of(xw)
+
+    def correct(self, dt: float):
+        """Implicit stress: deposit the predicted state, solve the packing, correct parcels."""
+        if self.packing is None or self.pc.n == 0:
+            return
+        self.ip.deposit_volume()
+        self.packing.solve(dt)
+        self._correct(self.pc.n, dt)
 
     @ti.kernel
     def prime_drag(self, n: ti.i32):

@@ -1,0 +1,155 @@
+"""Implicit solid stress for MP-PIC: a packing correction velocity from the grid.
+
+The Harris & Crighton (1994) stress ``tau(a) = P_s a^b / max(a_cp - a, eps_reg (1 - a))``
+(``a`` the solids volume fraction) is singular at close pack, so an explicit force would
+need a time step from its wave speed. Here it is treated implicitly on the grid, in the
+manner of OpenFOAM's implicit packing model (itself after Snider 2001): the solids volume
+fraction at the end of the step obeys
+
+    a - dt div( D grad a ) = a*,        D = dt tau'(a) / rho_p,
+
+where ``a*`` is the fraction the parcels reach in the step without stress (deposited from
+their predicted positions: a projection), and ``tau' = d tau / d a`` at ``a*``. The
+correction flux ``-D grad a`` divided by the face solids fraction is a velocity on the
+faces; parcels receive it (interpolated) in velocity and position, so the gas sees it
+through the drag like any other solids motion. Near close pack D is huge and the equation
+spreads any excess over neighbouring cells within the step: dense regions cannot
+overpack, at any dt, and a bed falling as a block stops at close pack. Far below close
+pack D is tiny and the correction vanishes.
+
+Linearised (D from the start-of-step fraction), solved by the same multigrid-preconditioned
+CG as the pressure (``solver.linear_system``), to a residual of 1e-6 of the solids volume.
+Walls and outlets carry no correction flux.
+"""
+import taichi as ti
+
+from ..grid import INTERIOR
+from ..linear_system import FaceSystem
+
+f32, f64 = ti.f32, ti.f64
+
+
+@ti.data_oriented
+class ImplicitPacking:
+    def __init__(self, scene, gas, interphase, max_coupling: float = 1e8):
+        self.g = gas
+        self.ip = interphase
+        prm = scene.physics.mppic
+        self.P_s = float(prm.P_s_Pa)
+        self.b = float(prm.b_exponent)
+        self.eps_cp = float(prm.eps_cp)
+        self.eps_reg = float(prm.eps_reg)
+        self.rho_p = float(scene.materials[0].density_kg_m3) if scene.materials else 1000.0
+        self.buoyancy = 1.0 - scene.gas.pressure_Pa / (scene.gas.specific_gas_constant * scene.gas.temperature_K) / self.rho_p
+        self.max_coupling = float(max_coupling)
+        self.system = FaceSystem(gas, max_iterations=200, preconditioner="mg")
+        fshape = [tuple(gas.shape[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
+        self.uc = [ti.field(f32, shape=fshape[a]) for a in range(3)]
+        self.dcoef = [ti.field(f64, shape=fshape[a]) for a in range(3)]
+        self.last_iterations = 0
+
+    @ti.func
+    def dtau_da(self, a):
+        """d tau / d a of Harris & Crighton, on whichever branch of the max is active."""
+        num = self.P_s * a ** self.b
+        dnum = self.P_s * self.b * a ** (self.b - 1.0)
+        gap = self.eps_cp - a
+        reg = self.eps_reg * (1.0 - a)
+        res = 0.0
+        if gap > reg:
+            res = (dnum * gap + num) / (gap * gap)
+        else:
+            res = (dnum * reg + num * self.eps_reg) / (reg * reg)
+        return res
+
+    @ti.kernel
+    def _faces(self, a: ti.template(), dt: ti.f64):
+        g = self.g
+        h = ti.static(g.h[a])
+        for I in ti.grouped(self.uc[a]):
+            c = 0.0
+            dc = 0.0
+            if g.face_kind[a][I] == INTERIOR:
+                ea = ti.Vector([0, 0, 0])
+                ea[a] = 1
+                L, _ = g.wrap_cell(I - ea)
+                R, _ = g.wrap_cell(I)
+                # the stress across a face is the denser side's once that side nears close
+                # pack: the surface of an overpacked bed must be able to expand
+                aL = self.ip.eps_s[L]
+                aR = self.ip.eps_s[R]
+                af = 0.5 * (aL + aR)
+                if ti.max(aL, aR) > self.eps_cp - 0.02:
+                    af = ti.max(aL, aR)
+                af = ti.min(af, 0.95)
+                if af > 1e-12:
+                    dc = dt * self.dtau_da(af) / self.rho_p
+                    c = ti.min(dt * dc / (h * h), self.max_coupling)
+                    dc = c * h * h / dt
+            self.system.cf[a][I] = c
+            self.dcoef[a][I] = dc
+
+    @ti.kernel
+    def _assemble(self) -> ti.f64:
+        g = self.g
+        total = 0.0
+        for I in ti.grouped(self.system.diag):
+            if g.fluid[I]:
+                dg = 1.0
+                for a in ti.static(range(3)):
+                    ea = ti.Vector([0, 0, 0])
+                    ea[a] = 1
+                    lo, _ = g.wrap_face(a, I)
+                    hi, _ = g.wrap_face(a, I + ea)
+                    dg += self.system.cf[a][lo] + self.system.cf[a][hi]
+                self.system.diag[I] = dg
+                self.system.rhs[I] = self.ip.eps_s[I]
+                total += self.ip.eps_s[I]
+            else:
+                self.system.diag[I] = 1.0
+                self.system.rhs[I] = 0.0
+        return total
+
+    @ti.kernel
+    def _correction(self, a: ti.template()):
+        g = self.g
+        x = ti.static(self.system.x)
+        h = ti.static(g.h[a])
+        for I in ti.grouped(self.uc[a]):
+            u = 0.0
+            if self.dcoef[a][I] > 0.0:
+                ea = ti.Vector([0, 0, 0])
+                ea[a] = 1
+                L, _ = g.wrap_cell(I - ea)
+                R, _ = g.wrap_cell(I)
+                af = 0.5 * (x[L] + x[R])
+                if af > 1e-6:
+                    u = -self.dcoef[a][I] * (x[R] - x[L]) / h / af
+            self.uc[a][I] = u
+
+    @ti.kernel
+    def _wall_faces(self, a: ti.template()):
+        """A wall face takes the packing velocity of its cell's far face, so that the parcels
+        of a cell packed against a wall can be relieved (the wall itself reflects them)."""
+        g = self.g
+        for I in ti.grouped(self.uc[a]):
+            ea = ti.Vector([0, 0, 0])
+            ea[a] = 1
+            if g.face_kind[a][I] != INTERIOR:
+                lo = g.is_fluid(I - ea)
+                hi = g.is_fluid(I)
+                if lo + hi == 1:
+                    F = I + ea if hi == 1 else I - ea
+                    Fw, inside = g.wrap_face(a, F)
+                    if inside and g.face_kind[a][Fw] == INTERIOR:
+                        self.uc[a][I] = self.uc[a][Fw]
+
+    def solve(self, dt: float):
+        for a in range(3):
+            self._faces(a, dt)
+        total = self._assemble()
+        self.last_iterations = self.system.solve_system(1e-6 * total + 1e-300)
+        for a in range(3):
+            self._correction(a)
+        for a in range(3):
+            self._wall_faces(a)
