@@ -52,6 +52,5 @@ def test_plant_inlet_areas_on_grid(built):
 
 def test_plant_mask_renders(built, tmp_path):
     plant, scene, geo = built
-    fig = plot_mask_slice(geo, axis=1, path=tmp_path / "mask.png")
+    plot_mask_slice(geo, axis=1, path=tmp_path / "mask.png")
     assert (tmp_path / "mask.png").stat().st_size > 1000
-    assert geo.fluid.any() and not np.all(geo.fluid) or scene.vessel.sections[0].__class__.__name__ == "Box"

@@ -152,11 +152,6 @@ class ParcelStore:
         for k in range(m):
             src[k] = self._tmp_s32[k]
 
-    @ti.kernel
-    def _shift_counts(self):
-        # after the prefix sum, _count[c] is the start of cell c's range
-        pass
-
     def compact_and_sort(self):
         """Drop removed parcels and order the rest by cell (counting sort)."""
         n = self.n

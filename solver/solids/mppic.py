@@ -10,9 +10,10 @@ Per parcel, each step, after the gas step:
 3. Solid stress (Harris & Crighton 1994) ``tau = P_s eps_s^b / max(eps_cp - eps_s,
    eps_reg (1 - eps_s))``, singular at close pack, so no time step follows from its wave
    speed. Two treatments (``physics.mppic.stress_treatment``):
-   * ``implicit`` (default): the packing correction velocity solved on the grid
-     (``solver.solids.packing``) is added to the parcel velocity; it keeps dense regions at
-     or below close pack at any dt, also when a bed lands as a block;
+   * ``implicit`` (default): after the move, the parcels' predicted positions are deposited
+     and the packing velocity solved on the grid (``solver.solids.packing``) stops parcels
+     (a bounce keeps at most the correction restitution; ``_correct``). A bed that lands as
+     a block stops at close pack; in a bubbling box a few cells still reach 0.63-0.70;
    * ``snider``: Snider 2001, eqs. 39-41, as MFiX-PIC reads them: per direction the
      stress-driven change ``du = -dt dtau/dx / (rho_p eps_s (1 + dt D))`` is applied only
      toward lower stress and limited to ``(1 + e)`` times the parcel's slip against the
