@@ -14,7 +14,6 @@ the figure is the median over repeats of wall / (steps * parcels).
 """
 from __future__ import annotations
 
-import math
 import statistics
 import time
 

@@ -83,7 +83,6 @@ def _check_location(errors, plant, path: str, loc) -> None:
     lp = f"{path}.location"
     if loc.at in ("bottom", "top"):
         s, z0, z1 = v.stack[0] if loc.at == "bottom" else v.stack[-1]
-        z = z0 if loc.at == "bottom" else z1
         ox, oy = loc.offset or (0.0, 0.0)
         if loc.diameter is not None:
             r = loc.diameter / 2

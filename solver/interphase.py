@@ -3,19 +3,33 @@
 Shared by every solids model. Kernels:
 
 * ``deposit``: one pass over parcels. Trilinear weights to the eight surrounding cell
-  centres give the solids volume fraction and the implicit drag sums ``k_drag`` and
-  ``k_drag_us`` the gas needs; a weight that would fall on a cell outside the vessel is
-  folded back into the parcel's own cell (the mirror rule at a flat wall), so a uniform bed
-  deposits a uniform eps_s up to the walls and the deposited volume equals the parcels'
-  volume exactly. The same pass gathers per-cell (nearest-grid-point) statistics the
+  centres give the solids volume fraction; a weight that would fall on a cell outside the
+  vessel is folded back into the parcel's own cell (the mirror rule at a flat wall), so a
+  uniform bed deposits a uniform eps_s up to the walls and the deposited volume equals the
+  parcels' volume exactly. The implicit drag sums ``k_drag`` and ``k_drag_us`` go to the
+  faces of each axis with the same weights that interpolate the face gas velocity to the
+  parcel (``face_corner``), so the drag the gas pays is the drag the parcels feel (a
+  cell-centred deposit averaged to faces is not the transpose of that interpolation, and
+  in a bubbling bed the two differed by several per cent of the bed weight); the share of
+  a wall or inlet face goes to the solved face across the cell. The sums are those of the
+  push's semi-implicit drag: with the deposited rate D and the parcel's last non-drag
+  acceleration a, the parcel receives ``D/(1 + dt D) (u_g - v - dt a)`` per unit mass, so
+  the gas gets ``K = sum m D/(1 + dt D)`` and ``K U_s = sum m D/(1 + dt D) (v + dt a)``.
+  The solids volume goes to the faces the same way (the gas fraction ``eps_face`` of the
+  momentum equation), so the pressure force on the gas and on the parcels is the pressure
+  drop, without a remainder. Wall faces take no share (the gas there is at rest and
+  unsolved); inlet and outlet faces keep theirs, per unit volume of their half cell, and
+  the pressure gradient on an inlet face follows from that half cell's momentum balance
+  (``GasFields.inlet_gradient``), which also gives the inlet pressure of ``pressure_drop_Pa``. The same pass gathers per-cell (nearest-grid-point) statistics the
   collision models need: volume-weighted mean velocity and its variance per direction,
   the Sauter diameter and the parcel count; and, trilinear again, the eps_s-weighted
   velocity from which the mean solids velocity at a parcel is interpolated.
 * ``face_data``: after the gas step, one f32 vector per face: gas velocity, pressure
   gradient and solid-stress gradient along the face's axis, so that the parcel push
   gathers all three in one trilinear pass per axis. At boundary faces the pressure
-  gradient is taken from the adjacent interior face (the gas momentum is not solved on
-  walls and inlets); the stress gradient is zero there (walls act by reflection).
+  gradient on a wall face is taken from the interior face across its cell, on an inlet face
+  from the half cell's momentum balance; the stress gradient is zero there (walls act by
+  reflection).
 * ``deposit_volume``: the solids fraction alone, for the packing projection.
 * ``interp_cell`` / ``interp_face`` (``ti.func``): trilinear interpolation with the same fold.
 
@@ -25,7 +39,7 @@ import math
 
 import taichi as ti
 
-from .grid import INTERIOR, OUTLET
+from .grid import INLET, INTERIOR, OUTLET, WALL
 
 f32, f64 = ti.f32, ti.f64
 
@@ -110,31 +124,38 @@ class Interphase:
         return self.interp_face_field(self.face[a], a, x, own, ti.Vector([0.0, 0.0, 0.0], dt=f32))
 
     @ti.func
-    def interp_face_field(self, fld: ti.template(), a: ti.template(), x, own, zero):
-        """Trilinear interpolation of any face field of axis a to x (``zero`` sets the type)."""
+    def face_corner(self, a: ti.template(), x, own, c: ti.template()):
+        """Face of axis a and trilinear weight of corner c (0..7) of the face-centred stencil
+        of x; a corner face outside the gas folds onto the own cell's faces."""
         g = self.g
         ea = ti.Vector([0, 0, 0])
         ea[a] = 1
+        J = ti.Vector([0, 0, 0])
+        wgt = 1.0
+        for b in ti.static(range(3)):
+            s = (x[b] - g.origin[b]) / g.h[b] - (0.0 if b == a else 0.5)
+            i0 = ti.cast(ti.floor(s), ti.i32)
+            fr = s - i0
+            if ti.static((c >> b) & 1):
+                J[b] = i0 + 1
+                wgt *= fr
+            else:
+                J[b] = i0
+                wgt *= 1.0 - fr
+        K, inside = g.wrap_face(a, J)
+        valid = inside
+        if inside:
+            valid = g.is_fluid(K - ea) == 1 or g.is_fluid(K) == 1
+        if not valid:
+            K = own if J[a] <= own[a] else own + ea
+        return K, wgt
+
+    @ti.func
+    def interp_face_field(self, fld: ti.template(), a: ti.template(), x, own, zero):
+        """Trilinear interpolation of any face field of axis a to x (``zero`` sets the type)."""
         val = zero
         for c in ti.static(range(8)):
-            J = ti.Vector([0, 0, 0])
-            wgt = 1.0
-            for b in ti.static(range(3)):
-                s = (x[b] - g.origin[b]) / g.h[b] - (0.0 if b == a else 0.5)
-                i0 = ti.cast(ti.floor(s), ti.i32)
-                fr = s - i0
-                if ti.static((c >> b) & 1):
-                    J[b] = i0 + 1
-                    wgt *= fr
-                else:
-                    J[b] = i0
-                    wgt *= 1.0 - fr
-            K, inside = g.wrap_face(a, J)
-            valid = inside
-            if inside:
-                valid = g.is_fluid(K - ea) == 1 or g.is_fluid(K) == 1
-            if not valid:
-                K = own if J[a] <= own[a] else own + ea
+            K, wgt = self.face_corner(a, x, own, c)
             val += ti.cast(wgt, f32) * fld[K]
         return val
 
@@ -144,14 +165,17 @@ class Interphase:
         g = self.g
         for I in ti.grouped(self.eps_s):
             self.eps_s[I] = 0.0
-            g.k_drag[I] = 0.0
-            g.k_drag_us[I] = ti.Vector([0.0, 0.0, 0.0])
             self.s_vol[I] = 0.0
             self.s_vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
             self.s_vol_v2[I] = ti.Vector([0.0, 0.0, 0.0])
             self.s_wd2[I] = 0.0
             self.s_wd3[I] = 0.0
             self.count[I] = 0
+        for a in ti.static(range(3)):
+            for F in ti.grouped(g.k_drag[a]):
+                g.k_drag[a][F] = 0.0
+                g.k_drag_us[a][F] = 0.0
+                g.eps_face[a][F] = 0.0
 
     @ti.kernel
     def _clear_mean_velocity(self):
@@ -159,7 +183,7 @@ class Interphase:
             self.vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
 
     @ti.kernel
-    def _deposit(self, n: ti.i32):
+    def _deposit(self, n: ti.i32, dt: ti.f64):
         g = self.g
         pc = self.pc
         inv_v = ti.static(self.inv_volume)
@@ -170,15 +194,29 @@ class Interphase:
                 d = ti.cast(pc.d[p], f64)
                 w = ti.cast(pc.w[p], f64)
                 vol = w * (math.pi / 6.0) * d * d * d
-                k = vol * ti.cast(pc.rho[p], f64) * ti.cast(pc.drag_rate[p], f64)
+                # the semi-implicit drag impulse the push will give this parcel, as a linear
+                # function of the new gas velocity (see ``solver.solids.mppic``)
+                D = ti.cast(pc.drag_rate[p], f64)
+                k = vol * ti.cast(pc.rho[p], f64) * D / (1.0 + dt * D)
+                us = v + dt * ti.cast(pc.acc[p], f64)
                 own = self.own_cell(x)
                 for c in ti.static(range(8)):
                     J, wgt = self.corner_cell(x, own, c)
                     self.eps_s[J] += vol * wgt * inv_v
-                    g.k_drag[J] += k * wgt * inv_v
-                    g.k_drag_us[J] += k * wgt * inv_v * v
                     if ti.static(self.mean_velocity_field):
                         self.vol_v[J] += vol * wgt * inv_v * v
+                # the drag on the faces, with the weights that interpolate u_g to the parcel
+                for a in ti.static(range(3)):
+                    for c in ti.static(range(8)):
+                        K, wgt = self.face_corner(a, x, own, c)
+                        if g.face_kind[a][K] != WALL:
+                            F = K
+                            if ti.static(g.periodic[a]):
+                                if F[a] == g.shape[a]:     # face n is face 0: one copy sums
+                                    F[a] = 0
+                            g.eps_face[a][F] += vol * wgt * inv_v
+                            g.k_drag[a][F] += k * wgt * inv_v
+                            g.k_drag_us[a][F] += k * wgt * inv_v * us[a]
                 self.s_vol[own] += vol
                 self.s_vol_v[own] += vol * v
                 self.s_vol_v2[own] += vol * v * v
@@ -194,13 +232,34 @@ class Interphase:
                 g.eps_g[I] = ti.max(1.0 - self.eps_s[I], self.eps_g_min)
             else:
                 g.eps_g[I] = 1.0
+        for a in ti.static(range(3)):
+            for F in ti.grouped(g.eps_face[a]):
+                # per unit volume of the face's control volume: half a cell on an inlet or
+                # outlet face (the stencil's other half lies outside the vessel)
+                kind = g.face_kind[a][F]
+                if kind == INLET or kind == OUTLET:
+                    g.eps_face[a][F] *= 2.0
+                    g.k_drag[a][F] *= 2.0
+                    g.k_drag_us[a][F] *= 2.0
+                # deposited solids fraction -> gas fraction, bounded as the cells are
+                g.eps_face[a][F] = ti.max(1.0 - g.eps_face[a][F], self.eps_g_min)
+            if ti.static(g.periodic[a]):
+                # the duplicate face n of a periodic axis takes face 0's sums (a later loop)
+                for F in ti.grouped(g.eps_face[a]):
+                    if F[a] == g.shape[a]:
+                        F0 = F
+                        F0[a] = 0
+                        g.eps_face[a][F] = g.eps_face[a][F0]
+                        g.k_drag[a][F] = g.k_drag[a][F0]
+                        g.k_drag_us[a][F] = g.k_drag_us[a][F0]
 
-    def deposit(self):
+    def deposit(self, dt: float = 0.0):
+        """Solids fraction, drag sums for a step of ``dt`` (s), per-cell statistics."""
         self._clear()
         if self.mean_velocity_field:
             self._clear_mean_velocity()
         if self.pc.n:
-            self._deposit(self.pc.n)
+            self._deposit(self.pc.n, dt)
         self._finish_cells()
 
     # ------------------------------------------------------------------ face data
@@ -219,20 +278,16 @@ class Interphase:
                 R, _ = g.wrap_cell(I)
                 dp = (g.p[R] - g.p[L]) / h
                 dtau = (tau[R] - tau[L]) / h
-            elif g.is_fluid(I - ea) == 1 or g.is_fluid(I) == 1:
-                side = 1
-                C = I - ea
-                if g.is_fluid(I) == 1:
-                    side = -1
-                    C = I
-                C, _ = g.wrap_cell(C)
+            elif g.is_fluid(I - ea) + g.is_fluid(I) == 1:
+                C, side = g.boundary_cell(a, I)
                 if kind == OUTLET:
                     dp = ti.cast(side, f64) * (g.patch_pressure[g.face_patch[a][I]] - g.p[C]) / (0.5 * h)
+                elif kind == INLET:
+                    dp = g.inlet_gradient(a, I)
                 else:
                     # the interior face on the far side of the gas cell
-                    F = I + ea if side == -1 else I - ea
-                    Fw, inside = g.wrap_face(a, F)
-                    if inside and g.face_kind[a][Fw] == INTERIOR:
+                    Fw, ok = g.solved_face(a, I)
+                    if ok and g.face_kind[a][Fw] == INTERIOR:
                         L, _ = g.wrap_cell(Fw - ea)
                         R, _ = g.wrap_cell(Fw)
                         dp = (g.p[R] - g.p[L]) / h

@@ -15,10 +15,9 @@ A step, in order (MP-PIC; architecture.md):
 The model opens no file and keeps no clock beyond ``time_s``/``step_count``: the
 ``Simulation`` owns stopping, schedules and writers.
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
-import taichi as ti
 
 from . import effects as effects_mod
 from .gas import GasFields, GasSolver
@@ -108,7 +107,9 @@ class Model:
         self.gas.set_pressure_column(self.gas.hydrostatic_profile(p_ref, z_ref, weight))
         if self.parcels.n:
             self.solids.prime_drag(self.parcels.n)
-            self.interphase.deposit()
+            self.interphase.deposit(self.dt_s)
+        self.solids.compute_stress()
+        self.interphase.face_data(self.solids.tau)       # diagnostics before the first step
         self.initial_solids_kg = self.parcels.mass_kg()
         self._initialized = True
 
@@ -126,7 +127,7 @@ class Model:
         if not self._initialized:
             self.initialize()
         ip, gas = self.interphase, self.gas
-        ip.deposit()
+        ip.deposit(dt)
         led = self.gas_solver.step(dt)
         gas.eps_g_prev.copy_from(gas.eps_g)
         self.solids.compute_stress()
@@ -189,19 +190,13 @@ class Model:
         for patch in ins:
             a = patch.axis
             h = g.cell_size[a]
+            # the face's pressure gradient from its half cell's momentum balance (face data)
+            dpdx = self.interphase.face[a].to_numpy()[..., 1]
             for f in patch.faces:
                 c = f.copy()
                 if patch.side == 1:
                     c[a] -= 1
-                cell = tuple(c)
-                # linear extrapolation to the face with the gradient of the next interior face
-                nb = c.copy()
-                nb[a] += -patch.side
-                if 0 <= nb[a] < g.shape[a] and self.geometry.fluid[tuple(nb)]:
-                    grad = (p[cell] - p[tuple(nb)]) / h
-                else:
-                    grad = 0.0
-                pin += p[cell] + 0.5 * h * grad
+                pin += p[tuple(c)] + patch.side * 0.5 * h * float(dpdx[tuple(f)])
                 area_in += 1
             zin += self._face_z(patch) * len(patch.faces)
         pin /= area_in
@@ -284,7 +279,8 @@ class Model:
         g.eps_g_prev.from_numpy(st["gas/eps_g_prev"])
         for a in range(3):
             g.u[a].from_numpy(st[f"gas/u{a}"])
-        self.parcels.from_numpy({k: st[f"parcels/{k}"] for k in ("x", "v", "d", "rho", "w", "drag_rate")})
+        self.parcels.from_numpy({k: st[f"parcels/{k}"] for k in ("x", "v", "d", "rho", "w", "drag_rate", "acc")
+                                 if f"parcels/{k}" in st})
         self.time_s = float(st["clock/time_s"])
         self.step_count = int(st["clock/step"])
         self.dt_s = float(st["clock/dt_s"])

@@ -28,8 +28,12 @@ def init(arch: str = "cpu", threads: int | None = None, device_memory_GB: float 
         return arch
     cache = os.environ.get("REACTOR_DESIGNER_CACHE",
                            os.path.join(os.path.expanduser("~"), ".cache", "reactor-designer", "taichi"))
+    # Taichi's default keeps only 100 MB of compiled kernels and evicts the least recently
+    # used quarter beyond that; one test suite compiles ~200 MB, so the default made every
+    # CI run recompile from cold (45 min instead of minutes). Keep the whole cache.
     kwargs = dict(default_fp=ti.f64, default_ip=ti.i32, offline_cache=True,
-                  offline_cache_file_path=cache, log_level=ti.WARN, debug=debug)
+                  offline_cache_file_path=cache, offline_cache_cleaning_policy="never",
+                  offline_cache_max_size_of_files=2**31 - 1, log_level=ti.WARN, debug=debug)
     if arch == "cpu":
         kwargs["arch"] = ti.cpu
         if threads:

@@ -8,7 +8,7 @@ import pytest
 from scenes import box_scene
 from solver.grid import build_geometry
 from solver.gas import GasFields, GasSolver
-from solver.scene import GasProperties, Physics
+from solver.scene import GasProperties
 
 
 def make_gas(scene, tol=1e-10, preconditioner="mg"):
@@ -63,11 +63,21 @@ def test_porous_block_ergun(preconditioner):
     k0, k1 = 10, 30                                  # block cells
     e = np.ones(f.shape)
     e[:, :, k0:k1] = eps
-    k = np.zeros(f.shape)
-    k[:, :, k0:k1] = beta
     f.eps_g.from_numpy(e)
     f.eps_g_prev.from_numpy(e)
-    f.k_drag.from_numpy(k)
+    for a in range(3):                               # drag coefficient and voidage on the block's faces
+        k = np.zeros(f.k_drag[a].shape)
+        ef = np.ones(f.eps_face[a].shape)
+        if a == 2:
+            k[:, :, k0 + 1:k1] = beta
+            k[:, :, [k0, k1]] = 0.5 * beta           # half of a face's volume lies in the block
+            ef[:, :, k0 + 1:k1] = eps
+            ef[:, :, [k0, k1]] = 0.5 * (1 + eps)
+        else:
+            k[:, :, k0:k1] = beta
+            ef[:, :, k0:k1] = eps
+        f.k_drag[a].from_numpy(k)
+        f.eps_face[a].from_numpy(ef)
     for _ in range(300):
         led = gs.step(2e-3)
     assert led.converged

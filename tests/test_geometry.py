@@ -1,13 +1,12 @@
 """Every plant's vessel on the solver's grid: mask volume and inlet areas against the plant's geometry."""
 import math
 
-import numpy as np
 import pytest
 
 from reactor_designer import load_plant
 from reactor_designer.build import build_scene
 from reactor_designer.templates import list_plants
-from solver.grid import INLET, build_geometry, plot_mask_slice
+from solver.grid import build_geometry, plot_mask_slice
 
 PLANTS = [p["name"] for p in list_plants() if not p.get("template")]
 

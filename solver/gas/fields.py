@@ -5,12 +5,20 @@ must be f64 for the mass ledger to close to 1e-9 (an f32 velocity alone would ro
 flux at 1e-7). Gas fields are per cell, not per parcel, so this costs little memory
 (about 0.4 kB per cell with the pressure solver's work arrays).
 
-Coupling inputs written by the solids model each step (cell centred):
-* ``eps_g``: gas volume fraction (``eps_g_prev``: the one of the previous step),
-* ``k_drag``: sum over parcels of the linearised drag coefficient per unit volume,
-  ``sum W m_p D_p S(x_p) / V`` in kg m^-3 s^-1 (the gas sees ``-k_drag (u_g - u_s)``),
-* ``k_drag_us``: the same weighted by the parcel velocity (a vector), so that
-  ``k_drag_us / k_drag`` is the drag-weighted solids velocity.
+Coupling inputs written by the solids model each step:
+* ``eps_g`` (cells): gas volume fraction (``eps_g_prev``: the one of the previous step),
+* ``k_drag[a]`` (faces of axis a): sum over parcels of the linearised drag coefficient per
+  unit volume, ``sum W m_p D_p S_a(x_p) / V`` in kg m^-3 s^-1, with ``S_a`` the very weights
+  that interpolate the face velocity ``u_a`` to the parcel (the gas on the face sees
+  ``-k_drag (u_a - u_s)``), so the gas pays exactly the drag the parcels feel,
+* ``k_drag_us[a]``: the same weighted by the parcel velocity component, so that
+  ``k_drag_us / k_drag`` is the drag-weighted solids velocity on the face,
+* ``eps_face[a]``: the gas fraction on the face that the momentum equation uses,
+  ``1 - sum W V_p S_a(x_p) / V``: the solids fraction with the weights that interpolate the
+  pressure gradient to the parcels, so that the pressure force on the gas and on the
+  parcels add up to the pressure drop (continuity keeps the cell fractions averaged).
+Wall faces take no share; on inlet and outlet faces the sums are per unit volume of the
+half cell the face closes.
 """
 
 import numpy as np
@@ -48,9 +56,10 @@ class GasFields:
         self.rho = ti.field(f64, shape=n)
         self.eps_g = ti.field(f64, shape=n)
         self.eps_g_prev = ti.field(f64, shape=n)
-        self.k_drag = ti.field(f64, shape=n)
-        self.k_drag_us = ti.Vector.field(3, f64, shape=n)
         # face fields, one per axis
+        self.k_drag = [ti.field(f64, shape=fshape[a]) for a in range(3)]
+        self.k_drag_us = [ti.field(f64, shape=fshape[a]) for a in range(3)]
+        self.eps_face = [ti.field(f64, shape=fshape[a]) for a in range(3)]
         self.u = [ti.field(f64, shape=fshape[a]) for a in range(3)]
         self.u_star = [ti.field(f64, shape=fshape[a]) for a in range(3)]
         self.d_coef = [ti.field(f64, shape=fshape[a]) for a in range(3)]   # eps_f / a_f
@@ -82,6 +91,8 @@ class GasFields:
         self.patch_pressure.from_numpy(pres)
         self.eps_g.fill(1.0)
         self.eps_g_prev.fill(1.0)
+        for a in range(3):
+            self.eps_face[a].fill(1.0)
 
     def set_inlet_mass_flow(self, name: str, mass_flow_kg_s: float):
         """Change an inlet's mass flow during a run (schedules, flow switched on or off)."""
@@ -97,8 +108,8 @@ class GasFields:
 
     def memory_bytes(self) -> int:
         ncell = int(np.prod(self.shape))
-        # 6 f64 cell fields + vector(3) + i8 ; 3 axes x (3 f64 + i8 + i32) faces
-        return ncell * (6 * 8 + 24 + 1) + 3 * ncell * (3 * 8 + 1 + 4)
+        # 6 f64 cell fields + i8 ; 3 axes x (6 f64 + i8 + i32) faces
+        return ncell * (6 * 8 + 1) + 3 * ncell * (6 * 8 + 1 + 4)
 
     # ------------------------------------------------------------------ helpers for kernels
     @ti.func
@@ -142,6 +153,52 @@ class GasFields:
                 if J[b] < 0 or J[b] >= nb:
                     inside = False
         return J, inside
+
+    @ti.func
+    def boundary_cell(self, a: ti.template(), I):
+        """The gas cell next to boundary face I of axis a, and the side the gas lies on:
+        (cell, side), side +1 when the gas is on the low-index side of the face."""
+        ea = ti.Vector([0, 0, 0])
+        ea[a] = 1
+        side = 1
+        C = I - ea
+        if self.is_fluid(I) == 1:
+            side = -1
+            C = I
+        C, _ = self.wrap_cell(C)
+        return C, side
+
+    @ti.func
+    def solved_face(self, a: ti.template(), I):
+        """Face I if the gas solves its velocity (interior, outlet); for a wall or inlet face
+        the solved face across its gas cell. Returns (face, ok); ok 0 when there is none."""
+        ea = ti.Vector([0, 0, 0])
+        ea[a] = 1
+        F = I
+        ok = 1
+        kind = self.face_kind[a][I]
+        if kind != INTERIOR and kind != OUTLET:
+            ok = 0
+            if self.is_fluid(I - ea) + self.is_fluid(I) == 1:
+                C, side = self.boundary_cell(a, I)
+                G = I + ea if side == -1 else I - ea
+                Gw, inside = self.wrap_face(a, G)
+                if inside:
+                    kg = self.face_kind[a][Gw]
+                    if kg == INTERIOR or kg == OUTLET:
+                        F = Gw
+                        ok = 1
+        return F, ok
+
+    @ti.func
+    def inlet_gradient(self, a: ti.template(), I):
+        """dp/dx_a on inlet face I from the steady momentum balance of the half cell between
+        the face and its cell centre, ``eps dp/dx = K (U_s - u) + eps rho g_a`` with the
+        face's deposited drag sums and gas fraction (inertia and viscosity neglected: the
+        inflow velocity is fixed there). The inlet pressure is ``p_C + side h/2 dp/dx``."""
+        C, side = self.boundary_cell(a, I)
+        return ((self.k_drag_us[a][I] - self.k_drag[a][I] * self.u[a][I]) / self.eps_face[a][I]
+                + self.rho[C] * self.gravity[a])
 
     @ti.kernel
     def gas_mass(self) -> ti.f64:

@@ -5,6 +5,9 @@ For the normal velocity ``u`` on a face (Model A, Gidaspow's form of the gas equ
     eps rho (u* - u^n)/dt = -eps rho (u.grad)u + mu eps lap(u) + eps rho g - eps dp^n/dx
                             + K (U_s - u*)
 
+with ``K``, ``K U_s`` and ``eps`` deposited on the face by the parcels (``GasFields.k_drag``,
+``eps_face``)
+
 so ``u* = (eps rho u^n/dt + explicit + K U_s - eps dp^n/dx) / a_f`` with
 ``a_f = eps rho/dt + K``; ``d_coef = eps / a_f`` is what the pressure correction needs
 (``u^{n+1} = u* - d_coef grad p'``). Dense beds with fine powders have K >> eps rho / dt;
@@ -20,7 +23,7 @@ faces are solved with the half-cell gradient to the prescribed face pressure.
 
 import taichi as ti
 
-from ..grid import INTERIOR, WALL, INLET, OUTLET
+from ..grid import INTERIOR, INLET, OUTLET
 
 
 @ti.data_oriented
@@ -77,10 +80,10 @@ class MomentumPredictor:
             if kind == INTERIOR:
                 L, _ = f.wrap_cell(I - ea)
                 R, _ = f.wrap_cell(I)
-                eps = 0.5 * (f.eps_g[L] + f.eps_g[R])
+                eps = f.eps_face[a][I]
                 rho = 0.5 * (f.rho[L] + f.rho[R])
-                k = 0.5 * (f.k_drag[L] + f.k_drag[R])
-                kus = 0.5 * (f.k_drag_us[L][a] + f.k_drag_us[R][a])
+                k = f.k_drag[a][I]
+                kus = f.k_drag_us[a][I]
                 u0 = f.u[a][I]
                 conv = 0.0
                 visc = 0.0
@@ -104,27 +107,18 @@ class MomentumPredictor:
                 f.u_star[a][I] = rhs / a_f
                 f.d_coef[a][I] = eps / a_f
             elif kind == OUTLET:
-                # the gas cell owning the face; side +1 when the gas is on the low-index side
-                side = 1
-                if f.is_fluid(I) == 1:
-                    side = -1
-                C = I - ea if side == 1 else I
-                C, _ = f.wrap_cell(C)
+                C, side = f.boundary_cell(a, I)
                 pid = f.face_patch[a][I]
-                eps = f.eps_g[C]
+                eps = f.eps_face[a][I]
                 rho = f.rho[C]
-                k = f.k_drag[C]
-                kus = f.k_drag_us[C][a]
+                k = f.k_drag[a][I]
+                kus = f.k_drag_us[a][I]
                 dpdx = ti.cast(side, ti.f64) * (f.patch_pressure[pid] - f.p[C]) / (0.5 * h[a])
                 a_f = eps * rho / dt + k
                 f.u_star[a][I] = (eps * rho * f.u[a][I] / dt + eps * rho * g_a - eps * dpdx + kus) / a_f
                 f.d_coef[a][I] = eps / a_f
             elif kind == INLET:
-                side = 1
-                if f.is_fluid(I) == 1:
-                    side = -1
-                C = I - ea if side == 1 else I
-                C, _ = f.wrap_cell(C)
+                C, side = f.boundary_cell(a, I)
                 pid = f.face_patch[a][I]
                 # mass flux G enters the vessel: velocity points against the outward side
                 f.u_star[a][I] = -ti.cast(side, ti.f64) * f.patch_mass_flux[pid] / (f.eps_g[C] * f.rho[C])

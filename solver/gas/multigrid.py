@@ -178,7 +178,6 @@ class Multigrid:
     @ti.kernel
     def _coarse_solve(self, lv: ti.template(), sweeps: ti.i32):
         """Symmetric Gauss-Seidel sweeps from zero, serial (the coarsest level is tiny)."""
-        ti.loop_config(serialize=True)
         for I in ti.grouped(lv.x):
             lv.x[I] = 0.0
         nx, ny, nz = ti.static(lv.shape)

@@ -21,7 +21,6 @@ aggregated compressibility term, symmetric damped-Jacobi smoothing), both symmet
 stays CG.
 """
 
-import numpy as np
 import taichi as ti
 
 from ..grid import INTERIOR, INLET, OUTLET
@@ -75,12 +74,7 @@ class PressureSolver(FaceSystem):
             R, _ = f.wrap_cell(I)
             m = area * 0.5 * (f.rho[L] + f.rho[R]) * 0.5 * (f.eps_g[L] + f.eps_g[R]) * vel
         elif kind == OUTLET or kind == INLET:
-            side = 1.0
-            C = I - ea
-            if f.is_fluid(I) == 1:
-                side = -1.0
-                C = I
-            C, _ = f.wrap_cell(C)
+            C, side = f.boundary_cell(a, I)
             if kind == OUTLET:
                 m = area * f.rho[C] * f.eps_g[C] * vel
             else:

@@ -51,12 +51,7 @@ class GasSolver:
                 R, _ = f.wrap_cell(I)
                 f.u[a][I] = f.u_star[a][I] - f.d_coef[a][I] * (x[R] - x[L]) / h
             elif kind == OUTLET:
-                side = 1.0
-                C = I - ea
-                if f.is_fluid(I) == 1:
-                    side = -1.0
-                    C = I
-                C, _ = f.wrap_cell(C)
+                C, side = f.boundary_cell(a, I)
                 # p' = 0 on the outlet face
                 f.u[a][I] = f.u_star[a][I] - side * f.d_coef[a][I] * (0.0 - x[C]) / (0.5 * h)
             else:
@@ -71,9 +66,7 @@ class GasSolver:
         for I in ti.grouped(f.u[a]):
             kind = f.face_kind[a][I]
             if kind == INLET or kind == OUTLET:
-                side = 1.0
-                if f.is_fluid(I) == 1:
-                    side = -1.0
+                _, side = f.boundary_cell(a, I)
                 m_out = side * self.pressure.face_mass_flux(a, I, f.u[a][I])   # outward positive
                 if kind == INLET:
                     inflow -= m_out

@@ -2,8 +2,9 @@
 
 Per parcel (bytes): position f64 x3 (24; f32 would resolve only 2 um in a 16 m vessel),
 velocity f32 x3 (12), diameter, density, weight (real particles per parcel) and the last
-linearised drag rate D_p = beta / (eps_s rho_p) in f32 (16), cell index i32 (4): 56 bytes,
-plus 44 bytes of sort buffers = 100 bytes. Active parcels occupy ``[0, n)``; a removed
+linearised drag rate D_p = beta / (eps_s rho_p) in f32 (16), the last non-drag
+acceleration f32 x3 (12: gravity and pressure gradient, for the gas's drag sums), cell
+index i32 (4): 68 bytes, plus 44 bytes of sort buffers = 112 bytes. Active parcels occupy ``[0, n)``; a removed
 parcel gets ``cell = -1`` and is dropped by the next ``compact_and_sort``.
 
 The counting sort (by linear cell index) keeps parcels of a cell contiguous in memory, so
@@ -31,6 +32,7 @@ class ParcelStore:
         self.rho = ti.field(f32, shape=cap)
         self.w = ti.field(f32, shape=cap)
         self.drag_rate = ti.field(f32, shape=cap)
+        self.acc = ti.Vector.field(3, f32, shape=cap)
         self.cell = ti.field(ti.i32, shape=cap)
         # sort buffers
         self._perm = ti.field(ti.i32, shape=cap)
@@ -52,10 +54,13 @@ class ParcelStore:
             full = fld.to_numpy()
             full[sl] = np.asarray(arr, dt).reshape(k, 3)
             fld.from_numpy(full)
-        for fld, arr in ((self.d, d), (self.rho, rho), (self.w, w)):
+        for fld, arr in ((self.d, d), (self.rho, rho), (self.w, w), (self.drag_rate, np.zeros(k))):
             full = fld.to_numpy()
             full[sl] = np.asarray(arr, np.float32)
             fld.from_numpy(full)
+        full = self.acc.to_numpy()          # no history yet: the slots may hold a removed parcel's
+        full[sl] = 0.0
+        self.acc.from_numpy(full)
         self.n += k
         self.update_cells()
 
@@ -63,13 +68,15 @@ class ParcelStore:
         n = self.n
         return {"x": self.x.to_numpy()[:n], "v": self.v.to_numpy()[:n], "d": self.d.to_numpy()[:n],
                 "rho": self.rho.to_numpy()[:n], "w": self.w.to_numpy()[:n],
-                "drag_rate": self.drag_rate.to_numpy()[:n]}
+                "drag_rate": self.drag_rate.to_numpy()[:n], "acc": self.acc.to_numpy()[:n]}
 
     def from_numpy(self, data: dict):
         n = len(data["d"])
         if n > self.capacity:
             raise RuntimeError(f"checkpoint holds {n} parcels, capacity is {self.capacity}")
-        for name in ("x", "v", "d", "rho", "w", "drag_rate"):
+        for name in ("x", "v", "d", "rho", "w", "drag_rate", "acc"):
+            if name not in data:          # a checkpoint written before the field existed
+                continue
             fld = getattr(self, name)
             full = fld.to_numpy()
             full[:n] = data[name]
@@ -78,7 +85,7 @@ class ParcelStore:
         self.update_cells()
 
     def memory_bytes(self) -> int:
-        return self.capacity * 100
+        return self.capacity * 112
 
     # ------------------------------------------------------------------ kernels
     @ti.func
@@ -162,6 +169,7 @@ class ParcelStore:
         self._scatter(n)
         self._gather_v64(self.x, m)
         self._gather_v32(self.v, m)
+        self._gather_v32(self.acc, m)
         for fld in (self.d, self.rho, self.w, self.drag_rate):
             self._gather_s32(fld, m)
         self.n = m

@@ -6,7 +6,9 @@ Per parcel, each step, after the gas step:
    interpolated to the parcel (trilinear, ``interphase``).
 2. Drag, semi-implicit: ``u~ = (u + dt (D u_g + g - grad p / rho_p)) / (1 + dt D)`` with
    ``D = beta / (eps_s rho_p)`` from the scene's drag law, eps_s capped below close pack.
-   D is kept for the next step's deposition, where the gas sees it implicitly.
+   D is the rate deposited at the start of the step (computed in the previous push, one
+   step behind the slip), so the gas sees this very impulse implicitly; the new D and the
+   non-drag acceleration are kept for the next deposit.
 3. Solid stress (Harris & Crighton 1994) ``tau = P_s eps_s^b / max(eps_cp - eps_s,
    eps_reg (1 - eps_s))``, singular at close pack, so no time step follows from its wave
    speed. Two treatments (``physics.mppic.stress_treatment``):
@@ -20,8 +22,9 @@ Per parcel, each step, after the gas step:
      mean solids velocity interpolated to the parcel, ``e`` the correction restitution.
      It resists compaction by relative motion only, so a bed that lands as a block (a
      start-up below close pack, a collapse) compacts well past eps_cp before it stops.
-4. Collision damping (O'Rourke & Snider 2010, eq. 48): relaxation toward the local mean
-   solids velocity at the rate
+4. Collision damping (O'Rourke & Snider 2010, eq. 48): relaxation of the parcel's velocity
+   fluctuation about its cell's mean solids velocity (both at the start of the step, so
+   the cell's momentum is untouched) at the rate
    ``1/tau_D = 16/sqrt(3 pi) eps_s sigma / r_32 g_0 eta (1 - eta)``,
    ``eta = (1 + e)/2``, ``g_0 = eps_cp / (eps_cp - eps_s)`` (capped at 1e4), sigma the
    per-direction velocity spread, r_32 the Sauter radius; implicit, so stable at any dt.
@@ -62,6 +65,8 @@ class MPPIC:
         self.e_corr = float(prm.e_correction)
         self.e_wall = float(prm.e_wall)
         self.damping = bool(prm.damping)
+        eta = (1.0 + self.e_corr) * 0.5
+        self.damp_factor = 16.0 / math.sqrt(3.0 * math.pi) * eta * (1.0 - eta)   # O'Rourke & Snider 2010, eq. 48
         self.implicit = prm.stress_treatment == "implicit"
         self.packing = ImplicitPacking(scene, gas, interphase) if self.implicit else None
         self.isotropy = bool(prm.isotropy)
@@ -89,10 +94,9 @@ class MPPIC:
 
     # ------------------------------------------------------------------ parcel push
     @ti.func
-    def _move_with_walls(self, p, x_old, x_new, v):
+    def _move_with_walls(self, x_old, x_new, v):
         """Reflect at walls, wrap periodic axes, flag outlet crossings. Returns (x, v, left)."""
         g = self.g
-        pc = self.pc
         left = 0
         x = x_new
         own = self.ip.own_cell(x_old)
@@ -139,8 +143,7 @@ class MPPIC:
         dtf = ti.cast(dt, f32)
         eps_cp = ti.cast(self.eps_cp, f32)
         enp1 = ti.cast(1.0 + self.e_corr, f32)
-        eta = (1.0 + self.e_corr) * 0.5
-        damp_fac = ti.cast(16.0 / math.sqrt(3.0 * math.pi) * eta * (1.0 - eta), f32)
+        damp_fac = ti.cast(self.damp_factor, f32)
         hmin = ti.min(g.h[0], ti.min(g.h[1], g.h[2]))
         for p in range(n):
             if pc.cell[p] >= 0:
@@ -166,7 +169,10 @@ class MPPIC:
                                             ti.cast(self.sphericity, f32))
                 D = beta / (es_d * rp)
                 acc = grav - gp / rp
-                vt = (v + dtf * (D * ug + acc)) / (1.0 + dtf * D)
+                # the drag uses the rate the gas was given in this step's deposit, so the gas
+                # pays exactly this impulse; the new rate is kept for the next step
+                Dd = pc.drag_rate[p]
+                vt = (v + dtf * (Dd * ug + acc)) / (1.0 + dtf * Dd)
                 es_c = ti.cast(ip.eps_s[own], f32)
                 vol_c = ip.s_vol[own]
                 us = ti.Vector([0.0, 0.0, 0.0], dt=f32)
@@ -177,7 +183,7 @@ class MPPIC:
                     es_p = ti.cast(ip.interp_cell(ip.eps_s, x, own), f32)
                     if es_p > 1e-8:
                         usp = ti.cast(ip.mean_solids_velocity(x, own), f32)
-                        du = -dtf * gt / (rp * es_p * (1.0 + dtf * D))
+                        du = -dtf * gt / (rp * es_p * (1.0 + dtf * Dd))
                         sv = usp - vt
                         for a in ti.static(range(3)):
                             corr = 0.0
@@ -196,10 +202,17 @@ class MPPIC:
                         g0 = eps_cp / ti.max(eps_cp - es_c, 1e-4 * eps_cp)
                         if g0 < 1.0:
                             g0 = 1.0
+                        # both act on the parcel's fluctuation about its cell's mean at the
+                        # start of the step, with factors common to the cell, so they move no
+                        # momentum: the cell's mean keeps the acceleration drag and gravity
+                        # gave it (relaxing the new velocity to the old mean would hold a
+                        # dense cell up against gravity)
+                        fl = v - us
+                        fl_new = fl
                         for a in ti.static(range(3)):
                             rate = damp_fac * es_c * ti.sqrt(var[a]) / r32 * g0
                             r = 0.5 * dtf * rate
-                            vt[a] = (vt[a] + r * us[a]) / (1.0 + r)
+                            fl_new[a] = fl[a] / (1.0 + r)
                         if ti.static(self.isotropy):
                             vbar = (var[0] + var[1] + var[2]) / 3.0
                             rate_m = damp_fac * es_c * ti.sqrt(vbar) / r32 * g0
@@ -210,13 +223,15 @@ class MPPIC:
                                 if var[a] > 1e-12:
                                     scale = ti.sqrt(((1.0 - fblend) * var[a] + fblend * vbar) / var[a])
                                     scale = ti.min(ti.max(scale, 0.8), 1.25)
-                                    vt[a] = us[a] + (vt[a] - us[a]) * scale
+                                    fl_new[a] *= scale
+                        vt += fl_new - fl
                 pc.drag_rate[p] = D
+                pc.acc[p] = acc
                 if not (ti.abs(vt).max() < 1e30):       # catches NaN and inf: the step is refused
                     self.nonfinite[None] += 1
                     vt = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                 x_new = x + ti.cast(vt, f64) * dt
-                xw, vw, left = self._move_with_walls(p, x, x_new, vt)
+                xw, vw, left = self._move_with_walls(x, x_new, vt)
                 if left == 1:
                     pc.cell[p] = -1
                     self.removed_mass[None] += ti.cast(pc.w[p], f64) * ti.cast(rp, f64) * (math.pi / 6.0) * ti.cast(d, f64) ** 3
@@ -241,9 +256,10 @@ class MPPIC:
     def _correct(self, n: ti.i32, dt: ti.f64):
         """Apply the packing velocity at the predicted positions: it may stop a parcel and
         bounce it back with at most the correction restitution, never speed it up
-        (contacts take energy, they give none); only where the predicted state is
-        overpacked may it push parcels out of rest, by at most what removes the excess
-        within a few steps. Positions move with the applied change."""
+        (contacts take energy, they give none); positions move with the applied change.
+        Only where the predicted state is overpacked does it move parcels along the
+        correction, by at most what removes the excess within a few steps, as a
+        displacement without velocity."""
         pc = self.pc
         ip = self.ip
         ecorr = ti.cast(self.e_corr, f32)
@@ -263,6 +279,7 @@ class MPPIC:
                 if es_p > eps_cp:
                     push = relief_speed * (es_p - eps_cp) / es_p
                 vn = v
+                relief = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                 for a in ti.static(range(3)):
                     if uc[a] * v[a] < 0.0:
                         if v[a] > 0.0:
@@ -270,10 +287,12 @@ class MPPIC:
                         else:
                             vn[a] = ti.min(v[a] + uc[a], -ecorr * v[a])
                     else:
-                        vn[a] = v[a] + ti.min(ti.max(uc[a], -push), push)
-                dv = vn - v
-                if dv.norm() > 0.0:
-                    xw, vw, left = self._move_with_walls(p, x, x + ti.cast(dv, f64) * dt, vn)
+                        relief[a] = ti.min(ti.max(uc[a], -push), push)
+                # the relief of an overpacked state moves parcels but gives them no speed: a
+                # position error turned into velocity would throw parcels out of the bed
+                dx = ti.cast(vn - v + relief, f64) * dt
+                if dx.norm() > 0.0:
+                    xw, vw, left = self._move_with_walls(x, x + dx, vn)
                     if left == 1:
                         pc.cell[p] = -1
                         self.removed_mass[None] += ti.cast(pc.w[p], f64) * ti.cast(pc.rho[p], f64) * (math.pi / 6.0) * ti.cast(pc.d[p], f64) ** 3

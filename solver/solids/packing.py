@@ -125,7 +125,7 @@ class ImplicitPacking:
                 af = 0.5 * (x[L] + x[R])
                 if af > 1e-6:
                     u = -self.dcoef[a][I] * (x[R] - x[L]) / h / af
-            self.uc[a][I] = u
+            self.uc[a][I] = ti.cast(u, f32)
 
     @ti.kernel
     def _wall_faces(self, a: ti.template()):
