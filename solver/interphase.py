@@ -10,8 +10,8 @@ Shared by every solids model. Kernels:
   faces of each axis with the same weights that interpolate the face gas velocity to the
   parcel (``face_corner``), so the drag the gas pays is the drag the parcels feel (a
   cell-centred deposit averaged to faces is not the transpose of that interpolation, and
-  in a bubbling bed the two differed by several per cent of the bed weight); the share of
-  a wall or inlet face goes to the solved face across the cell. The sums are those of the
+  in a bubbling bed the two differed by several per cent of the bed weight); walls and
+  inlets are treated as said below. The sums are those of the
   push's semi-implicit drag: with the deposited rate D and the parcel's last non-drag
   acceleration a, the parcel receives ``D/(1 + dt D) (u_g - v - dt a)`` per unit mass, so
   the gas gets ``K = sum m D/(1 + dt D)`` and ``K U_s = sum m D/(1 + dt D) (v + dt a)``.
