@@ -30,7 +30,8 @@ Shared by every solids model. Kernels:
   gradient on a wall face is taken from the interior face across its cell, on an inlet face
   from the half cell's momentum balance; the stress gradient is zero there (walls act by
   reflection).
-* ``deposit_volume``: the solids fraction alone, for the packing projection.
+* ``deposit_volume``: the solids fraction of the predicted state, for the packing
+  projection, with that state's per-cell volume and momentum (nearest grid point).
 * ``interp_cell`` / ``interp_face`` (``ti.func``): trilinear interpolation with the same fold.
 
 Solids velocity statistics are volume-weighted (mass-weighted for a single density).
@@ -59,6 +60,10 @@ class Interphase:
         self.mean_velocity_field = bool(mean_velocity_field)
         self.vol_v = ti.Vector.field(3, f64, shape=n if mean_velocity_field else (1, 1, 1))
         self.s_vol_v2 = ti.Vector.field(3, f64, shape=n)
+        # the predicted state's (after the push) per-cell volume and momentum, nearest grid
+        # point: the packing correction bounces a parcel on its velocity relative to these
+        self.pred_vol = ti.field(f64, shape=n)
+        self.pred_vol_v = ti.Vector.field(3, f64, shape=n)
         self.s_wd2 = ti.field(f64, shape=n)
         self.s_wd3 = ti.field(f64, shape=n)
         self.count = ti.field(ti.i32, shape=n)
@@ -303,16 +308,21 @@ class Interphase:
         inv_v = ti.static(self.inv_volume)
         for I in ti.grouped(self.eps_s):
             self.eps_s[I] = 0.0
+            self.pred_vol[I] = 0.0
+            self.pred_vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
         for p in range(n):
             if pc.cell[p] >= 0:
                 x = pc.x[p]
                 d = ti.cast(pc.d[p], f64)
                 vol = ti.cast(pc.w[p], f64) * (math.pi / 6.0) * d * d * d
                 own = self.own_cell(x)
+                self.pred_vol[own] += vol
+                self.pred_vol_v[own] += vol * ti.cast(pc.v[p], f64)
                 for c in ti.static(range(8)):
                     J, wgt = self.corner_cell(x, own, c)
                     self.eps_s[J] += vol * wgt * inv_v
 
     def deposit_volume(self):
-        """Solids fraction alone (the packing projection's predicted state)."""
+        """Solids fraction of the predicted state (for the packing projection), with its
+        per-cell volume and momentum (``pred_vol``, ``pred_vol_v``)."""
         self._deposit_volume(self.pc.n)

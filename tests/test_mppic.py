@@ -131,8 +131,6 @@ def test_packed_bed_ergun():
     assert dp == pytest.approx(expected, rel=0.05)
 
 
-@pytest.mark.xfail(strict=False, reason="known (its speed varies with thread timing, so not strict): the packed bed's parcels creep at about 1.5 mm/s since damping "
-                   "no longer holds a cell's mean velocity; see the parcels/MP-PIC issue note")
 def test_packed_bed_parcels_stay_put():
     """The same bed's parcels at rest: mean speed (from displacement over 0.2 s) below 1 mm/s."""
     _, _, drift = _packed_bed_once()
@@ -152,9 +150,9 @@ def bubbling_scene(n_parcels=3000, closed=False):
 
 
 def test_bubbling_bed_holds_its_weight():
-    """The gas carries the bubbling bed: time-averaged pressure drop near the bed's weight per
-    area (within 15 % here, see below), the bed expands, nothing is thrown out of the vessel,
-    parcels and mass are kept and the gas ledger closes every step."""
+    """The gas carries the bubbling bed: time-averaged pressure drop equal to the bed's weight
+    per area within 3 %, the bed expands, nothing is thrown out of the vessel, parcels and
+    mass are kept and the gas ledger closes every step."""
     sc = bubbling_scene()
     m = Model(sc)
     m.initialize()
@@ -169,12 +167,8 @@ def test_bubbling_bed_holds_its_weight():
             dps.append(mm.pressure_drop_Pa())
             heights.append(mm.bed_height_m())
     run(m, 1.2, on_step=watch)
-    # the issue's 3 % is the known-failure test below: on this 750-cell box the 0.8 s mean
-    # has come out 3-5 % over the weight, the packing limiter's stops being a force the gas
-    # does not see (issue note), and a 0.8 s mean of a slugging box scatters; 15 % is what
-    # this short test can hold
     assert np.all(np.isfinite(dps))
-    assert np.mean(dps) == pytest.approx(weight, rel=0.15)
+    assert np.mean(dps) == pytest.approx(weight, rel=0.03)
     assert np.mean(heights) > 1.05 * h0                       # the bed expands
     assert m.parcels_out == 0 and m.parcels.n == n0            # 400 um glass at U/u_t = 0.15 stays in
     assert m.parcels.mass_kg() == mass0
@@ -182,23 +176,21 @@ def test_bubbling_bed_holds_its_weight():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="known: on this 750-cell box a few cells reach 0.8-0.87 solids fraction and "
-                   "the mean pressure drop is 3-5 % over the weight; see the parcels/MP-PIC issue note")
-def test_bubbling_bed_stays_below_close_pack_and_weight_within_3_percent():
+@pytest.mark.xfail(strict=True, reason="known: on this 750-cell box a few cells reach 0.65-0.8 solids fraction "
+                   "(median of the step-wise 99.9th percentile 0.65); see the parcels/MP-PIC issue note")
+def test_bubbling_bed_stays_below_close_pack():
+    """After the first 0.2 s the 99.9th percentile of cell solids fraction stays below close
+    pack + 0.02."""
     sc = bubbling_scene()
     m = Model(sc)
     m.initialize()
-    weight = m.parcels.mass_kg() * G * (1 - 1.2 / 2500.0) / (0.05 * 0.05)
-    peaks, dps = [], []
+    peaks = []
 
     def watch(mm, r):
         if mm.time_s > 0.2:
             peaks.append(mm.max_cell_solids_fraction(0.999))
-        if mm.time_s > 0.4:
-            dps.append(mm.pressure_drop_Pa())
     run(m, 1.2, on_step=watch)
     assert max(peaks) < sc.physics.mppic.eps_cp + 0.02
-    assert np.mean(dps) == pytest.approx(weight, rel=0.03)
 
 
 def test_closed_vessel_conserves_parcels_and_mass():

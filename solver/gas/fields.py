@@ -8,10 +8,12 @@ flux at 1e-7). Gas fields are per cell, not per parcel, so this costs little mem
 Coupling inputs written by the solids model each step:
 * ``eps_g`` (cells): gas volume fraction (``eps_g_prev``: the one of the previous step),
 * ``k_drag[a]`` (faces of axis a): sum over parcels of the linearised drag coefficient per
-  unit volume, ``sum W m_p D_p S_a(x_p) / V`` in kg m^-3 s^-1, with ``S_a`` the very weights
+  unit volume, ``sum W m_p D_p/(1 + dt D_p) S_a(x_p) / V`` in kg m^-3 s^-1 (``D_p`` the
+  parcel's drag rate, the denominator its semi-implicit push), with ``S_a`` the very weights
   that interpolate the face velocity ``u_a`` to the parcel (the gas on the face sees
   ``-k_drag (u_a - u_s)``), so the gas pays exactly the drag the parcels feel,
-* ``k_drag_us[a]``: the same weighted by the parcel velocity component, so that
+* ``k_drag_us[a]``: the same weighted by the parcel velocity component advanced by its
+  non-drag acceleration over the step (``v + dt a``), so that
   ``k_drag_us / k_drag`` is the drag-weighted solids velocity on the face,
 * ``eps_face[a]``: the gas fraction on the face that the momentum equation uses,
   ``1 - sum W V_p S_a(x_p) / V``: the solids fraction with the weights that interpolate the

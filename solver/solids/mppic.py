@@ -14,8 +14,10 @@ Per parcel, each step, after the gas step:
    speed. Two treatments (``physics.mppic.stress_treatment``):
    * ``implicit`` (default): after the move, the parcels' predicted positions are deposited
      and the packing velocity solved on the grid (``solver.solids.packing``) stops parcels
-     (a bounce keeps at most the correction restitution; ``_correct``). A bed that lands as
-     a block stops at close pack; in a bubbling box a few cells still reach 0.63-0.70;
+     (a bounce keeps at most the correction restitution of the approach relative to the
+     cell's mean solids velocity) and relieves overpacked cells by displacement
+     (``_correct``). A bed that lands as a block stops at close pack and a packed bed stays
+     put (0.1 mm/s); in a bubbling box a few cells still reach 0.65-0.8;
    * ``snider``: Snider 2001, eqs. 39-41, as MFiX-PIC reads them: per direction the
      stress-driven change ``du = -dt dtau/dx / (rho_p eps_s (1 + dt D))`` is applied only
      toward lower stress and limited to ``(1 + e)`` times the parcel's slip against the
@@ -255,17 +257,21 @@ class MPPIC:
     @ti.kernel
     def _correct(self, n: ti.i32, dt: ti.f64):
         """Apply the packing velocity at the predicted positions: it may stop a parcel and
-        bounce it back with at most the correction restitution, never speed it up
-        (contacts take energy, they give none); positions move with the applied change.
-        Only where the predicted state is overpacked does it move parcels along the
-        correction, by at most what removes the excess within a few steps, as a
-        displacement without velocity."""
+        bounce it back, never speed it up (contacts take energy, they give none); positions
+        move with the applied change. The bounce is the correction restitution times the
+        parcel's approach relative to the mean velocity of its cell (its contact partners),
+        so a bed that lands as a block, or a packed bed pulled by gravity each step, stops
+        without bouncing. Only where the predicted state is overpacked (its cell or the
+        fraction at the parcel more than 0.005 above close pack) does the rest of the
+        correction move parcels, by at most what removes the excess within a few steps, as
+        a displacement without velocity."""
         pc = self.pc
         ip = self.ip
         ecorr = ti.cast(self.e_corr, f32)
         eps_cp = ti.cast(self.eps_cp, f32)
         hmin = ti.min(self.g.h[0], ti.min(self.g.h[1], self.g.h[2]))
         relief_speed = ti.cast(0.5 * hmin / dt, f32)
+        relief_margin = ti.cast(0.005, f32)
         for p in range(n):
             if pc.cell[p] >= 0:
                 x = pc.x[p]
@@ -274,20 +280,31 @@ class MPPIC:
                 uc = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                 for a in ti.static(range(3)):
                     uc[a] = ip.interp_face_field(self.packing.uc[a], a, x, own, ti.cast(0.0, f32))
-                es_p = ti.cast(ip.interp_cell(ip.eps_s, x, own), f32)
+                # overpacked: the parcel's own cell or the fraction interpolated to it (an
+                # isolated dense cell interpolates below close pack at most of its parcels)
+                es_p = ti.cast(ti.max(ip.interp_cell(ip.eps_s, x, own), ip.eps_s[own]), f32)
                 push = ti.cast(0.0, f32)
-                if es_p > eps_cp:
-                    push = relief_speed * (es_p - eps_cp) / es_p
+                # relief only beyond a margin over close pack: a packed bed sits at close pack,
+                # and relieving its flicker of a few thousandths would shuffle its parcels
+                if es_p > eps_cp + relief_margin:
+                    push = relief_speed * (es_p - eps_cp - relief_margin) / es_p
+                # the parcel's contact partners: the mean velocity of its (predicted) cell; it
+                # bounces on its approach relative to them, so a block that lands, or a packed
+                # bed that gravity pulls on each step, stops without a bounce
+                ub = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+                if ip.pred_vol[own] > 0.0:
+                    ub = ti.cast(ip.pred_vol_v[own] / ip.pred_vol[own], f32)
                 vn = v
                 relief = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                 for a in ti.static(range(3)):
                     if uc[a] * v[a] < 0.0:
                         if v[a] > 0.0:
-                            vn[a] = ti.max(v[a] + uc[a], -ecorr * v[a])
+                            vn[a] = ti.max(v[a] + uc[a], -ecorr * ti.max(v[a] - ub[a], 0.0))
                         else:
-                            vn[a] = ti.min(v[a] + uc[a], -ecorr * v[a])
-                    else:
-                        relief[a] = ti.min(ti.max(uc[a], -push), push)
+                            vn[a] = ti.min(v[a] + uc[a], -ecorr * ti.min(v[a] - ub[a], 0.0))
+                    # what the velocity change leaves of the correction (same sign as uc): a
+                    # parcel at rest in an overpacked cell is relieved whichever way it drifts
+                    relief[a] = ti.min(ti.max(uc[a] - (vn[a] - v[a]), -push), push)
                 # the relief of an overpacked state moves parcels but gives them no speed: a
                 # position error turned into velocity would throw parcels out of the bed
                 dx = ti.cast(vn - v + relief, f64) * dt

@@ -17,7 +17,7 @@ spreads any excess over neighbouring cells within the step: dense regions cannot
 overpack, at any dt, and a bed falling as a block stops at close pack. Far below close
 pack D is tiny and the correction vanishes.
 
-Linearised (D from the start-of-step fraction), solved by the same multigrid-preconditioned
+Linearised (D from the predicted fraction ``a*``), solved by the same multigrid-preconditioned
 CG as the pressure (``solver.linear_system``), to a residual of 1e-6 of the solids volume.
 Walls and outlets carry no correction flux.
 """
