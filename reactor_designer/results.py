@@ -239,7 +239,7 @@ class ResultsWriter:
         self._axial_buffer.append(np.asarray(prof, dtype=float))
         if m.time_s > self.window_start_s + 1e-9 * max(1.0, self.window_start_s):
             ip = m.interphase
-            self.sum_eps_s += ip.eps_s.to_numpy()
+            self.sum_eps_s += m.solids_fraction()
             self.sum_u_g += _cell_centre_velocity(m.gas)
             self.sum_s_vol += ip.s_vol.to_numpy()
             self.sum_s_vol_v += ip.s_vol_v.to_numpy()

@@ -31,7 +31,8 @@ Shared by every solids model. Kernels:
   from the half cell's momentum balance; the stress gradient is zero there (walls act by
   reflection).
 * ``deposit_volume``: the solids fraction of the predicted state, for the packing
-  projection, with that state's per-cell volume and momentum (nearest grid point).
+  projection, with that state's per-cell volume, momentum and centroid (nearest grid
+  point). ``Model.solids_fraction`` calls it again after a step for the end-of-step state.
 * ``interp_cell`` / ``interp_face`` (``ti.func``): trilinear interpolation with the same fold.
 
 Solids velocity statistics are volume-weighted (mass-weighted for a single density).
@@ -60,10 +61,12 @@ class Interphase:
         self.mean_velocity_field = bool(mean_velocity_field)
         self.vol_v = ti.Vector.field(3, f64, shape=n if mean_velocity_field else (1, 1, 1))
         self.s_vol_v2 = ti.Vector.field(3, f64, shape=n)
-        # the predicted state's (after the push) per-cell volume and momentum, nearest grid
-        # point: the packing correction bounces a parcel on its velocity relative to these
+        # the predicted state's (after the push) per-cell volume, momentum and volume-weighted
+        # position, nearest grid point: the packing correction bounces a parcel on its velocity
+        # relative to its cell's mean and spreads an overpacked cell about its centroid
         self.pred_vol = ti.field(f64, shape=n)
         self.pred_vol_v = ti.Vector.field(3, f64, shape=n)
+        self.pred_vol_x = ti.Vector.field(3, f64, shape=n)
         self.s_wd2 = ti.field(f64, shape=n)
         self.s_wd3 = ti.field(f64, shape=n)
         self.count = ti.field(ti.i32, shape=n)
@@ -81,13 +84,14 @@ class Interphase:
         return i
 
     @ti.func
-    def corner_cell(self, x, own, c: ti.template()):
-        """Cell and trilinear weight of corner c (0..7) of the cell-centred stencil of x."""
+    def stencil_corner(self, x, a: ti.template(), c: ti.template()):
+        """Index and trilinear weight of corner c (0..7) of the stencil of x: of the cell
+        centres for ``a = -1``, of the faces of axis ``a`` otherwise (unwrapped, unfolded)."""
         g = self.g
         J = ti.Vector([0, 0, 0])
         wgt = 1.0
         for b in ti.static(range(3)):
-            s = (x[b] - g.origin[b]) / g.h[b] - 0.5
+            s = (x[b] - g.origin[b]) / g.h[b] - (0.0 if b == a else 0.5)
             i0 = ti.cast(ti.floor(s), ti.i32)
             fr = s - i0
             if ti.static((c >> b) & 1):
@@ -96,6 +100,13 @@ class Interphase:
             else:
                 J[b] = i0
                 wgt *= 1.0 - fr
+        return J, wgt
+
+    @ti.func
+    def corner_cell(self, x, own, c: ti.template()):
+        """Cell and trilinear weight of corner c (0..7) of the cell-centred stencil of x."""
+        g = self.g
+        J, wgt = self.stencil_corner(x, -1, c)
         K, inside = g.wrap_cell(J)
         if not inside or g.fluid[K] == 0:
             K = own
@@ -135,18 +146,7 @@ class Interphase:
         g = self.g
         ea = ti.Vector([0, 0, 0])
         ea[a] = 1
-        J = ti.Vector([0, 0, 0])
-        wgt = 1.0
-        for b in ti.static(range(3)):
-            s = (x[b] - g.origin[b]) / g.h[b] - (0.0 if b == a else 0.5)
-            i0 = ti.cast(ti.floor(s), ti.i32)
-            fr = s - i0
-            if ti.static((c >> b) & 1):
-                J[b] = i0 + 1
-                wgt *= fr
-            else:
-                J[b] = i0
-                wgt *= 1.0 - fr
+        J, wgt = self.stencil_corner(x, a, c)
         K, inside = g.wrap_face(a, J)
         valid = inside
         if inside:
@@ -310,6 +310,7 @@ class Interphase:
             self.eps_s[I] = 0.0
             self.pred_vol[I] = 0.0
             self.pred_vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
+            self.pred_vol_x[I] = ti.Vector([0.0, 0.0, 0.0])
         for p in range(n):
             if pc.cell[p] >= 0:
                 x = pc.x[p]
@@ -318,11 +319,13 @@ class Interphase:
                 own = self.own_cell(x)
                 self.pred_vol[own] += vol
                 self.pred_vol_v[own] += vol * ti.cast(pc.v[p], f64)
+                self.pred_vol_x[own] += vol * x
                 for c in ti.static(range(8)):
                     J, wgt = self.corner_cell(x, own, c)
                     self.eps_s[J] += vol * wgt * inv_v
 
     def deposit_volume(self):
-        """Solids fraction of the predicted state (for the packing projection), with its
-        per-cell volume and momentum (``pred_vol``, ``pred_vol_v``)."""
+        """Solids fraction of the parcels where they are now (the predicted state, for the
+        packing projection), with its per-cell volume, momentum and volume-weighted position
+        (``pred_vol``, ``pred_vol_v``, ``pred_vol_x``)."""
         self._deposit_volume(self.pc.n)

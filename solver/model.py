@@ -83,6 +83,9 @@ class Model:
         self.parcels_out = 0
         self.initial_solids_kg = 0.0
         self._initialized = False
+        # the grid's solids fraction is deposited at the start of a step and from the
+        # predicted positions; after a step it is refreshed from the parcels when read
+        self._fraction_stale = False
 
     # ------------------------------------------------------------------ set-up
     def _reference_pressure(self):
@@ -153,6 +156,7 @@ class Model:
                             vmax, bool(np.isfinite(vmax) and np.isfinite(self.solids.max_speed[None])
                                        and self.solids.nonfinite[None] == 0 and np.isfinite(led.accumulation_kg)))
         self.last_report = report
+        self._fraction_stale = True
         return report
 
     def stable_dt(self, report: StepReport | None = None) -> float:
@@ -217,9 +221,20 @@ class Model:
         dz = (k1 - k0) * self.scene.grid.cell_size[2]
         return float(p0 - p1 - self._mean_gas_density() * (-self.scene.physics.gravity[2]) * dz)
 
+    def solids_fraction(self) -> np.ndarray:
+        """Cell solids volume fraction of the parcels as they are now (after the last step's
+        packing correction), trilinear as the step deposits it; shape of the grid.
+
+        The step's own deposits describe the state before the push (start of the step) and
+        the predicted state before the correction; diagnostics read this one."""
+        if self._fraction_stale:
+            self.interphase.deposit_volume()
+            self._fraction_stale = False
+        return self.interphase.eps_s.to_numpy()
+
     def axial_solids_fraction(self):
         """(z of layer centres, layer-averaged solids fraction over gas cells)."""
-        es = self.interphase.eps_s.to_numpy()
+        es = self.solids_fraction()
         fluid = self.geometry.fluid
         n = np.maximum(fluid.sum(axis=(0, 1)), 1)
         prof = (es * fluid).sum(axis=(0, 1)) / n
@@ -249,7 +264,7 @@ class Model:
         return self.parcels.mass_kg()
 
     def max_cell_solids_fraction(self, quantile: float = 0.999) -> float:
-        es = self.interphase.eps_s.to_numpy()[self.geometry.fluid]
+        es = self.solids_fraction()[self.geometry.fluid]
         return float(np.quantile(es, quantile))
 
     # ------------------------------------------------------------------ state
@@ -287,6 +302,7 @@ class Model:
         self.solids_out_kg = float(st["ledger/solids_out_kg"])
         self.parcels_out = int(st["ledger/parcels_out"])
         self.initial_solids_kg = float(st["ledger/initial_solids_kg"])
+        self._fraction_stale = True
         for e in self.effects:
             if hasattr(e, "load_state"):
                 e.load_state({k.split("/", 2)[2]: v for k, v in st.items() if k.startswith(f"effects/{e.name}/")})

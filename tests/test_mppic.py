@@ -68,7 +68,7 @@ def test_hindered_settling(law):
         v = mm.parcels.v.to_numpy()[: mm.parcels.n]
         mid = (x[:, 2] > 0.12) & (x[:, 2] < 0.18)
         ug = mm.gas.u[2].to_numpy()[:, :, 24:37].mean()          # faces inside the middle region
-        samples.append((ug - v[mid, 2].mean(), mm.interphase.eps_s.to_numpy()[:, :, 24:36].mean()))
+        samples.append((ug - v[mid, 2].mean(), mm.solids_fraction()[:, :, 24:36].mean()))
     run(m, 0.25, on_step=sample)
     slip, eps_s = np.mean(samples, axis=0)
     eps_g = 1 - eps_s
@@ -166,7 +166,8 @@ def test_bubbling_bed_holds_its_weight():
         if mm.time_s > 0.4:
             dps.append(mm.pressure_drop_Pa())
             heights.append(mm.bed_height_m())
-    run(m, 1.2, on_step=watch)
+    # 1.6 s of bubbling: the mean of a shorter window scatters by about 1.5 % between runs
+    run(m, 2.0, on_step=watch)
     assert np.all(np.isfinite(dps))
     assert np.mean(dps) == pytest.approx(weight, rel=0.03)
     assert np.mean(heights) > 1.05 * h0                       # the bed expands
@@ -176,11 +177,12 @@ def test_bubbling_bed_holds_its_weight():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="known: on this 750-cell box a few cells reach 0.65-0.8 solids fraction "
-                   "(median of the step-wise 99.9th percentile 0.65); see the parcels/MP-PIC issue note")
+@pytest.mark.xfail(strict=True, reason="known: on this 750-cell box the step-wise 99.9th percentile of the "
+                   "end-of-step solids fraction exceeds 0.62 in 4-8 % of the steps (peaks 0.65-0.70, median "
+                   "0.605); see the parcels/MP-PIC issue note")
 def test_bubbling_bed_stays_below_close_pack():
-    """After the first 0.2 s the 99.9th percentile of cell solids fraction stays below close
-    pack + 0.02."""
+    """After the first 0.2 s the 99.9th percentile of cell solids fraction (of the parcels at
+    the end of each step) stays below close pack + 0.02."""
     sc = bubbling_scene()
     m = Model(sc)
     m.initialize()

@@ -16,8 +16,11 @@ Per parcel, each step, after the gas step:
      and the packing velocity solved on the grid (``solver.solids.packing``) stops parcels
      (a bounce keeps at most the correction restitution of the approach relative to the
      cell's mean solids velocity) and relieves overpacked cells by displacement
-     (``_correct``). A bed that lands as a block stops at close pack and a packed bed stays
-     put (0.1 mm/s); in a bubbling box a few cells still reach 0.65-0.8;
+     (``_correct``), and the parcels of an overpacked cell move apart about their
+     centroid (a cluster smaller than a cell, which the grid cannot see). A bed that lands
+     as a block stops at close pack and a packed bed stays put (0.1 mm/s); in a bubbling
+     box the 99.9th-percentile cell stays within 0.02 of close pack in about 95 % of the
+     steps and peaks at 0.65-0.70;
    * ``snider``: Snider 2001, eqs. 39-41, as MFiX-PIC reads them: per direction the
      stress-driven change ``du = -dt dtau/dx / (rho_p eps_s (1 + dt D))`` is applied only
      toward lower stress and limited to ``(1 + e)`` times the parcel's slip against the
@@ -48,6 +51,14 @@ from ..grid import INTERIOR, OUTLET
 from .packing import ImplicitPacking
 
 f32, f64 = ti.f32, ti.f64
+
+# the packing correction's limits (tuned on the bubbling box of tests/test_mppic.py: the
+# 99.9th-percentile cell solids fraction, the pressure drop against the weight, a packed bed
+# kept still); see ``MPPIC._correct``
+RELIEF_MARGIN = 0.005      # relief and dispersal only this far above close pack
+RELIEF_CELLS = 0.5         # the relief moves a parcel at most this many cells per step
+DISPERSAL_RATE = 15.0      # expansion about the cell's centroid per unit relative excess
+DISPERSAL_MAX = 1.5        # at most this expansion factor per step
 
 
 @ti.data_oriented
@@ -213,8 +224,8 @@ class MPPIC:
                         fl_new = fl
                         for a in ti.static(range(3)):
                             rate = damp_fac * es_c * ti.sqrt(var[a]) / r32 * g0
-                            r = 0.5 * dtf * rate
-                            fl_new[a] = fl[a] / (1.0 + r)
+                            r = ti.cast(0.5 * dtf * rate, f32)
+                            fl_new[a] = ti.cast(fl[a] / (1.0 + r), f32)
                         if ti.static(self.isotropy):
                             vbar = (var[0] + var[1] + var[2]) / 3.0
                             rate_m = damp_fac * es_c * ti.sqrt(vbar) / r32 * g0
@@ -225,10 +236,10 @@ class MPPIC:
                                 if var[a] > 1e-12:
                                     scale = ti.sqrt(((1.0 - fblend) * var[a] + fblend * vbar) / var[a])
                                     scale = ti.min(ti.max(scale, 0.8), 1.25)
-                                    fl_new[a] *= scale
+                                    fl_new[a] *= ti.cast(scale, f32)
                         vt += fl_new - fl
-                pc.drag_rate[p] = D
-                pc.acc[p] = acc
+                pc.drag_rate[p] = ti.cast(D, f32)
+                pc.acc[p] = ti.cast(acc, f32)
                 if not (ti.abs(vt).max() < 1e30):       # catches NaN and inf: the step is refused
                     self.nonfinite[None] += 1
                     vt = ti.Vector([0.0, 0.0, 0.0], dt=f32)
@@ -240,7 +251,7 @@ class MPPIC:
                     self.removed_count[None] += 1
                 else:
                     pc.x[p] = xw
-                    pc.v[p] = vw
+                    pc.v[p] = ti.cast(vw, f32)
                     pc.cell[p] = pc.cell_of(xw)
                     sp = ti.cast(vw.norm(), f64)
                     ti.atomic_max(self.max_speed[None], sp)
@@ -262,16 +273,20 @@ class MPPIC:
         parcel's approach relative to the mean velocity of its cell (its contact partners),
         so a bed that lands as a block, or a packed bed pulled by gravity each step, stops
         without bouncing. Only where the predicted state is overpacked (its cell or the
-        fraction at the parcel more than 0.005 above close pack) does the rest of the
-        correction move parcels, by at most what removes the excess within a few steps, as
-        a displacement without velocity."""
+        fraction at the parcel more than ``RELIEF_MARGIN`` above close pack) does the rest
+        of the correction move parcels, by at most what removes the excess within a few
+        steps, as a displacement without velocity; and the parcels of an overpacked cell
+        move apart about the cell's solids centroid by a factor growing with the excess
+        (``DISPERSAL_RATE``, at most ``DISPERSAL_MAX``), which spreads a cluster smaller than
+        the cell that the grid's correction cannot resolve."""
         pc = self.pc
         ip = self.ip
         ecorr = ti.cast(self.e_corr, f32)
         eps_cp = ti.cast(self.eps_cp, f32)
         hmin = ti.min(self.g.h[0], ti.min(self.g.h[1], self.g.h[2]))
-        relief_speed = ti.cast(0.5 * hmin / dt, f32)
-        relief_margin = ti.cast(0.005, f32)
+        relief_speed = ti.cast(RELIEF_CELLS * hmin / dt, f32)
+        relief_margin = ti.cast(RELIEF_MARGIN, f32)
+        zero = ti.cast(0.0, f32)
         for p in range(n):
             if pc.cell[p] >= 0:
                 x = pc.x[p]
@@ -299,15 +314,27 @@ class MPPIC:
                 for a in ti.static(range(3)):
                     if uc[a] * v[a] < 0.0:
                         if v[a] > 0.0:
-                            vn[a] = ti.max(v[a] + uc[a], -ecorr * ti.max(v[a] - ub[a], 0.0))
+                            vn[a] = ti.max(v[a] + uc[a], -ecorr * ti.max(v[a] - ub[a], zero))
                         else:
-                            vn[a] = ti.min(v[a] + uc[a], -ecorr * ti.min(v[a] - ub[a], 0.0))
+                            vn[a] = ti.min(v[a] + uc[a], -ecorr * ti.min(v[a] - ub[a], zero))
                     # what the velocity change leaves of the correction (same sign as uc): a
                     # parcel at rest in an overpacked cell is relieved whichever way it drifts
                     relief[a] = ti.min(ti.max(uc[a] - (vn[a] - v[a]), -push), push)
                 # the relief of an overpacked state moves parcels but gives them no speed: a
                 # position error turned into velocity would throw parcels out of the bed
                 dx = ti.cast(vn - v + relief, f64) * dt
+                # a cluster smaller than its cell: the grid's correction, linear across the
+                # cell, hardly moves the parcels near the cell's middle, so the cluster would
+                # stay overpacked; the parcels of an overpacked cell move apart about their
+                # centroid (the cell's solids keep their centre of mass: no net push)
+                es_o = ip.eps_s[own]
+                if es_o > self.eps_cp + RELIEF_MARGIN and ip.pred_vol[own] > 0.0:
+                    lam = ti.min(DISPERSAL_RATE * (es_o - self.eps_cp - RELIEF_MARGIN) / self.eps_cp, DISPERSAL_MAX)
+                    cen = ip.pred_vol_x[own] / ip.pred_vol[own]
+                    dx += lam * (x - cen)
+                # at most one face crossed per axis (the wall and outlet logic's premise)
+                for a in ti.static(range(3)):
+                    dx[a] = ti.min(ti.max(dx[a], -0.9 * self.g.h[a]), 0.9 * self.g.h[a])
                 if dx.norm() > 0.0:
                     xw, vw, left = self._move_with_walls(x, x + dx, vn)
                     if left == 1:
@@ -316,7 +343,7 @@ class MPPIC:
                         self.removed_count[None] += 1
                     else:
                         pc.x[p] = xw
-                        pc.v[p] = vw
+                        pc.v[p] = ti.cast(vw, f32)
                         pc.cell[p] = pc.cell_of(xw)
 
     def correct(self, dt: float):
@@ -344,4 +371,4 @@ class MPPIC:
                 slip = ti.max(pc.v[p].norm(), 1e-6)
                 beta = ti.static(self.beta)(eg_d, slip, pc.d[p], ti.cast(g.rho[own], f32), mu, pc.rho[p],
                                             ti.cast(self.filter_size, f32), ti.cast(self.sphericity, f32))
-                pc.drag_rate[p] = beta / ((1.0 - eg_d) * pc.rho[p])
+                pc.drag_rate[p] = ti.cast(beta / ((1.0 - eg_d) * pc.rho[p]), f32)
