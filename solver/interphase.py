@@ -41,6 +41,7 @@ import math
 
 import taichi as ti
 
+from . import runtime
 from .grid import INLET, INTERIOR, OUTLET, WALL
 
 f32, f64 = ti.f32, ti.f64
@@ -73,6 +74,7 @@ class Interphase:
         fshape = [tuple(n[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
         self.face = [ti.Vector.field(3, f32, shape=fshape[a]) for a in range(3)]
         self.inv_volume = 1.0 / gas.cell_volume
+        self.serial_scatter = runtime.serial_scatter()   # few CPU threads: plain adds beat atomics
 
     # ------------------------------------------------------------------ geometry helpers
     @ti.func
@@ -168,7 +170,8 @@ class Interphase:
     @ti.kernel
     def _clear(self):
         g = self.g
-        for I in ti.grouped(self.eps_s):
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.eps_s.shape)):
             self.eps_s[I] = 0.0
             self.s_vol[I] = 0.0
             self.s_vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
@@ -177,14 +180,16 @@ class Interphase:
             self.s_wd3[I] = 0.0
             self.count[I] = 0
         for a in ti.static(range(3)):
-            for F in ti.grouped(g.k_drag[a]):
+            ti.loop_config(serialize=self.g.serial)
+            for F in ti.grouped(ti.ndrange(*g.k_drag[a].shape)):
                 g.k_drag[a][F] = 0.0
                 g.k_drag_us[a][F] = 0.0
                 g.eps_face[a][F] = 0.0
 
     @ti.kernel
     def _clear_mean_velocity(self):
-        for I in ti.grouped(self.vol_v):
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.vol_v.shape)):
             self.vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
 
     @ti.kernel
@@ -192,6 +197,7 @@ class Interphase:
         g = self.g
         pc = self.pc
         inv_v = ti.static(self.inv_volume)
+        ti.loop_config(serialize=self.serial_scatter)
         for p in range(n):
             if pc.cell[p] >= 0:
                 x = pc.x[p]
@@ -232,13 +238,15 @@ class Interphase:
     @ti.kernel
     def _finish_cells(self):
         g = self.g
-        for I in ti.grouped(self.eps_s):
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.eps_s.shape)):
             if g.fluid[I]:
                 g.eps_g[I] = ti.max(1.0 - self.eps_s[I], self.eps_g_min)
             else:
                 g.eps_g[I] = 1.0
         for a in ti.static(range(3)):
-            for F in ti.grouped(g.eps_face[a]):
+            ti.loop_config(serialize=self.g.serial)
+            for F in ti.grouped(ti.ndrange(*g.eps_face[a].shape)):
                 # per unit volume of the face's control volume: half a cell on an inlet or
                 # outlet face (the stencil's other half lies outside the vessel)
                 kind = g.face_kind[a][F]
@@ -250,7 +258,8 @@ class Interphase:
                 g.eps_face[a][F] = ti.max(1.0 - g.eps_face[a][F], self.eps_g_min)
             if ti.static(g.periodic[a]):
                 # the duplicate face n of a periodic axis takes face 0's sums (a later loop)
-                for F in ti.grouped(g.eps_face[a]):
+                ti.loop_config(serialize=self.g.serial)
+                for F in ti.grouped(ti.ndrange(*g.eps_face[a].shape)):
                     if F[a] == g.shape[a]:
                         F0 = F
                         F0[a] = 0
@@ -272,7 +281,8 @@ class Interphase:
     def _face_data(self, a: ti.template(), tau: ti.template()):
         g = self.g
         h = ti.static(g.h[a])
-        for I in ti.grouped(self.face[a]):
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.face[a].shape)):
             ea = ti.Vector([0, 0, 0])
             ea[a] = 1
             kind = g.face_kind[a][I]
@@ -306,11 +316,13 @@ class Interphase:
     def _deposit_volume(self, n: ti.i32):
         pc = self.pc
         inv_v = ti.static(self.inv_volume)
-        for I in ti.grouped(self.eps_s):
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.eps_s.shape)):
             self.eps_s[I] = 0.0
             self.pred_vol[I] = 0.0
             self.pred_vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
             self.pred_vol_x[I] = ti.Vector([0.0, 0.0, 0.0])
+        ti.loop_config(serialize=self.serial_scatter)
         for p in range(n):
             if pc.cell[p] >= 0:
                 x = pc.x[p]

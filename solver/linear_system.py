@@ -6,9 +6,15 @@ gradients preconditioned by Jacobi or by the aggregation multigrid of
 ``solver.gas.multigrid``. The stopping test is ``sum |r| <= target`` (the caller states the
 target in its own units, e.g. kg/s of mass residual), checked on the true residual. The gas
 pressure correction and the implicit solids packing both assemble into one.
+
+A CG iteration is two kernel launches (``cg_step``; ``precondition_and_direction``, the
+V-cycle inside) and the scalars of the recurrence stay on the device, so that a small grid
+is not paid for in launches; loops of a small grid run on one thread
+(``runtime.serial_loops``).
 """
 import taichi as ti
 
+from . import runtime
 from .grid import INTERIOR
 
 f64 = ti.f64
@@ -20,6 +26,8 @@ class FaceSystem:
         from .gas.multigrid import Multigrid
         self.f = fields
         n = fields.shape
+        self.shape = tuple(n)
+        self.serial = runtime.serial_loops(n[0] * n[1] * n[2])   # small grids: one thread is faster
         self.max_iterations = int(max_iterations)
         self.diag = ti.field(f64, shape=n)
         self.rhs = ti.field(f64, shape=n)
@@ -28,20 +36,25 @@ class FaceSystem:
         self.z = ti.field(f64, shape=n)
         self.d = ti.field(f64, shape=n)
         self.q = ti.field(f64, shape=n)
+        self.rz = ti.field(f64, shape=())       # r.z of the last direction
+        self.rz_new = ti.field(f64, shape=())
+        self.dq = ti.field(f64, shape=())       # d.A d of the current direction
         fshape = [tuple(n[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
         self.cf = [ti.field(f64, shape=fshape[a]) for a in range(3)]
         self.preconditioner = preconditioner
         self.mg = Multigrid(fields, self) if preconditioner == "mg" else None
+        self.use_mg = self.mg is not None       # a plain bool for the kernels
         self.last_iterations = 0
         self.last_residual = 0.0
         self.last_target = 0.0
 
     # ------------------------------------------------------------------ operator
-    @ti.kernel
-    def apply(self, src: ti.template(), dst: ti.template()):
-        """dst = A src on gas cells (zero elsewhere)."""
+    @ti.func
+    def _apply(self, src: ti.template(), dst: ti.template()):
+        """dst = A src on gas cells (zero elsewhere); a top-level loop."""
         f = self.f
-        for I in ti.grouped(src):
+        ti.loop_config(serialize=self.serial)
+        for I in ti.grouped(ti.ndrange(*self.shape)):
             if f.fluid[I]:
                 acc = self.diag[I] * src[I]
                 for a in ti.static(range(3)):
@@ -60,92 +73,100 @@ class FaceSystem:
                 dst[I] = 0.0
 
     @ti.kernel
-    def true_residual(self) -> ti.f64:
-        """r = b - A x from scratch (call after ``apply(x, q)``); returns sum |r|."""
+    def apply(self, src: ti.template(), dst: ti.template()):
+        """dst = A src on gas cells (zero elsewhere)."""
+        self._apply(src, dst)
+
+    # ------------------------------------------------------------------ CG
+    @ti.kernel
+    def start(self) -> ti.f64:
+        """x = 0, r = b; returns sum |r|."""
         s = 0.0
-        for I in ti.grouped(self.r):
+        ti.loop_config(serialize=self.serial)
+        for I in ti.grouped(ti.ndrange(*self.shape)):
+            self.x[I] = 0.0
+            self.r[I] = self.rhs[I]
+            s += ti.abs(self.r[I])
+        return s
+
+    @ti.kernel
+    def cg_step(self) -> ti.f64:
+        """q = A d, alpha = r.z / d.q, x += alpha d, r -= alpha q; returns sum |r|, or -1
+        (and changes nothing) where d.q <= 0."""
+        self._apply(self.d, self.q)
+        self.dq[None] = 0.0
+        ti.loop_config(serialize=self.serial)
+        for I in ti.grouped(ti.ndrange(*self.shape)):
+            self.dq[None] += self.d[I] * self.q[I]
+        s = 0.0
+        ti.loop_config(serialize=self.serial)
+        for I in ti.grouped(ti.ndrange(*self.shape)):
+            if self.dq[None] > 0.0:
+                alpha = self.rz[None] / self.dq[None]
+                self.x[I] += alpha * self.d[I]
+                self.r[I] -= alpha * self.q[I]
+                s += ti.abs(self.r[I])
+        out = s
+        if self.dq[None] <= 0.0:
+            out = -1.0
+        return out
+
+    @ti.kernel
+    def true_residual(self) -> ti.f64:
+        """r = b - A x from scratch on gas cells; returns sum |r|."""
+        self._apply(self.x, self.q)
+        s = 0.0
+        ti.loop_config(serialize=self.serial)
+        for I in ti.grouped(ti.ndrange(*self.shape)):
             if self.f.fluid[I]:
                 self.r[I] = self.rhs[I] - self.q[I]
                 s += ti.abs(self.r[I])
         return s
 
     @ti.kernel
-    def jacobi(self):
-        for I in ti.grouped(self.r):
-            self.z[I] = self.r[I] / self.diag[I]
-
-    @ti.kernel
-    def dot(self, a: ti.template(), b: ti.template()) -> ti.f64:
-        s = 0.0
-        for I in ti.grouped(a):
-            s += a[I] * b[I]
-        return s
-
-    @ti.kernel
-    def update_xr(self, alpha: ti.f64) -> ti.f64:
-        s = 0.0
-        for I in ti.grouped(self.x):
-            self.x[I] += alpha * self.d[I]
-            self.r[I] -= alpha * self.q[I]
-            s += ti.abs(self.r[I])
-        return s
-
-    @ti.kernel
-    def update_d(self, beta: ti.f64):
-        for I in ti.grouped(self.d):
-            self.d[I] = self.z[I] + beta * self.d[I]
-
-    @ti.kernel
-    def copy(self, src: ti.template(), dst: ti.template()):
-        for I in ti.grouped(src):
-            dst[I] = src[I]
-
-    def precondition(self):
-        if self.mg is not None:
+    def precondition_and_direction(self, first: ti.i32):
+        """z = M^-1 r; d = z + (r.z / rz) d (d = z on the first iteration); rz = r.z."""
+        if ti.static(self.use_mg):
             self.mg.vcycle()
         else:
-            self.jacobi()
+            ti.loop_config(serialize=self.serial)
+            for I in ti.grouped(ti.ndrange(*self.shape)):
+                self.z[I] = self.r[I] / self.diag[I]
+        self.rz_new[None] = 0.0
+        ti.loop_config(serialize=self.serial)
+        for I in ti.grouped(ti.ndrange(*self.shape)):
+            self.rz_new[None] += self.r[I] * self.z[I]
+        ti.loop_config(serialize=self.serial)
+        for I in ti.grouped(ti.ndrange(*self.shape)):
+            if first:
+                self.d[I] = self.z[I]
+            else:
+                self.d[I] = self.z[I] + (self.rz_new[None] / self.rz[None]) * self.d[I]
+        self.rz[None] = self.rz_new[None]
 
     def solve_system(self, target: float) -> int:
         """CG from x = 0 until sum |b - A x| <= target (or the iteration limit)."""
-        self.x.fill(0.0)
-        self.copy(self.rhs, self.r)
-        res = self.dot_abs_r()
+        res = self.start()
         it = 0
         if res > target:
             if self.mg is not None:
                 self.mg.setup()
-            self.precondition()
-            self.copy(self.z, self.d)
-            rz = self.dot(self.r, self.z)
+            self.precondition_and_direction(1)
             while it < self.max_iterations:
-                self.apply(self.d, self.q)
-                dq = self.dot(self.d, self.q)
-                if dq <= 0.0:
+                step = self.cg_step()
+                if step < 0.0:
                     break
-                alpha = rz / dq
-                res = self.update_xr(alpha)
+                res = step
                 it += 1
                 if res <= target:
-                    self.apply(self.x, self.q)
                     res = self.true_residual()
                     if res <= target:
                         break
-                self.precondition()
-                rz_new = self.dot(self.r, self.z)
-                self.update_d(rz_new / rz)
-                rz = rz_new
+                self.precondition_and_direction(0)
         self.last_iterations = it
         self.last_residual = res
         self.last_target = target
         return it
-
-    @ti.kernel
-    def dot_abs_r(self) -> ti.f64:
-        s = 0.0
-        for I in ti.grouped(self.r):
-            s += ti.abs(self.r[I])
-        return s
 
     def converged(self) -> bool:
         return self.last_residual <= self.last_target

@@ -12,6 +12,18 @@ import taichi as ti
 
 _state: dict = {"arch": None}
 
+# A parallel loop on Taichi's CPU backend costs a dispatch to the thread pool, about 0.1 ms on
+# the 2-core CI machines (measured: 110-140 us for a loop over 864 cells whatever the thread
+# count, 15-20 us for the same loop serialised, most of it the Python launch). The cells of a
+# small grid (the tests, a lab bed, the coarse levels of the multigrid) are done sooner on one
+# thread; above this many cells the pool pays for itself.
+SERIAL_LOOP_CELLS = 16384
+# A scatter of parcels to the grid adds with atomics; in a parallel loop on the CPU an f64
+# atomic add is a compare-and-swap loop (measured 4-6 ns each on the CI machines, 130 ns for
+# 32 adds per parcel on 2 threads), in a serialised loop Taichi makes it a plain add (30 ns for
+# the same 32): below this many threads the scatter is faster on one thread.
+PARALLEL_SCATTER_THREADS = 8
+
 
 def init(arch: str = "cpu", threads: int | None = None, device_memory_GB: float | None = None,
          debug: bool = False) -> str:
@@ -45,6 +57,33 @@ def init(arch: str = "cpu", threads: int | None = None, device_memory_GB: float 
     ti.init(**kwargs)
     _state["arch"] = key
     return arch
+
+
+def serial_loops(n_items: int) -> bool:
+    """Whether a loop over ``n_items`` grid cells should run on one thread.
+
+    True on the CPU backend for at most ``$REACTOR_DESIGNER_SERIAL_CELLS`` items (default
+    ``SERIAL_LOOP_CELLS``; 0 turns it off), never on the GPU. The answer is compiled into the
+    kernel (``ti.loop_config(serialize=...)``), so it is fixed when the solver objects are built.
+    Serial loops also make the grid's sums (residuals, balances) independent of thread timing.
+    """
+    key = _state["arch"]
+    if key is not None and key[0] != "cpu":
+        return False
+    limit = int(os.environ.get("REACTOR_DESIGNER_SERIAL_CELLS", SERIAL_LOOP_CELLS))
+    return int(n_items) <= limit
+
+
+def serial_scatter() -> bool:
+    """Whether the parcel-to-grid scatters (deposition) should run on one thread: on the CPU
+    backend with fewer than ``PARALLEL_SCATTER_THREADS`` threads, never on the GPU."""
+    key = _state["arch"]
+    if key is None:
+        return True
+    if key[0] != "cpu":
+        return False
+    threads = key[1] or os.cpu_count() or 1
+    return threads < PARALLEL_SCATTER_THREADS
 
 
 def current() -> dict | None:

@@ -26,6 +26,7 @@ half cell the face closes.
 import numpy as np
 import taichi as ti
 
+from .. import runtime
 from ..grid import GridGeometry, INTERIOR, WALL, INLET, OUTLET  # noqa: F401
 
 f64 = ti.f64
@@ -51,6 +52,8 @@ class GasFields:
         self.T0 = float(scene.gas.temperature_K)
         n = self.shape
         fshape = [tuple(n[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
+        # loops over the cells and faces of a small grid run on one thread (compiled in)
+        self.serial = runtime.serial_loops(n[0] * n[1] * n[2])
 
         # cell fields
         self.fluid = ti.field(ti.i8, shape=n)
@@ -205,7 +208,8 @@ class GasFields:
     @ti.kernel
     def gas_mass(self) -> ti.f64:
         m = 0.0
-        for I in ti.grouped(self.p):
+        ti.loop_config(serialize=self.serial)
+        for I in ti.grouped(ti.ndrange(*self.p.shape)):
             if self.fluid[I]:
                 m += self.eps_g[I] * self.rho[I]
         return m * self.cell_volume
@@ -213,7 +217,8 @@ class GasFields:
     @ti.kernel
     def update_density_from_pressure(self):
         """Ideal gas at the fixed temperature of a scene without heat: rho = p / (R_s T)."""
-        for I in ti.grouped(self.p):
+        ti.loop_config(serialize=self.serial)
+        for I in ti.grouped(ti.ndrange(*self.p.shape)):
             if self.fluid[I]:
                 self.rho[I] = self.p[I] / (self.R_specific * self.T0)
 

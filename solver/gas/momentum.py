@@ -73,7 +73,8 @@ class MomentumPredictor:
         h = ti.static(f.h)
         g_a = ti.static(f.gravity[a])
         mu = ti.static(f.mu)
-        for I in ti.grouped(f.u[a]):
+        ti.loop_config(serialize=self.f.serial)
+        for I in ti.grouped(ti.ndrange(*f.u[a].shape)):
             kind = f.face_kind[a][I]
             ea = ti.Vector([0, 0, 0])
             ea[a] = 1

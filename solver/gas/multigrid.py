@@ -5,12 +5,21 @@ count). The coarse operator is Galerkin, A_c = P^T A P with piecewise-constant P
 face coefficients are sums of the fine ones crossing the coarse face, the coarse diagonal
 is the aggregate's sum of fine diagonals less twice its internal couplings. Smoothing is
 damped Jacobi, the same number of sweeps before and after, and the coarsest level takes a
-fixed number of symmetric Gauss-Seidel sweeps (serial, it is tiny), so the preconditioner is a fixed symmetric positive operator and
-CG remains valid. Works unchanged on masked (vessel-shaped) and periodic grids.
+fixed number of symmetric Gauss-Seidel sweeps (serial, it is tiny), so the preconditioner
+is a fixed symmetric positive operator and CG remains valid. Works unchanged on masked
+(vessel-shaped) and periodic grids.
+
+Launches: the set-up is one kernel and the V-cycle one ``ti.func`` (the CG calls it inside
+its own kernel), the levels unrolled at compile time, each sweep, restriction and
+prolongation a top-level loop of its own (Taichi runs the loops of a kernel one after the
+other). A level with few cells runs its loops on one thread (``runtime.serial_loops``):
+on the CPU backend a parallel loop costs a thread-pool dispatch that is larger than the
+work of a coarse level.
 """
 
 import taichi as ti
 
+from .. import runtime
 from ..grid import INTERIOR
 
 f64 = ti.f64
@@ -20,6 +29,7 @@ class _Level:
     def __init__(self, shape, periodic):
         self.shape = tuple(shape)
         self.periodic = tuple(periodic)
+        self.serial = runtime.serial_loops(shape[0] * shape[1] * shape[2])
         self.x = ti.field(f64, shape=shape)
         self.b = ti.field(f64, shape=shape)
         self.t = ti.field(f64, shape=shape)
@@ -54,70 +64,68 @@ class Multigrid:
             shape = tuple((shape[a] + fac[a] - 1) // fac[a] for a in range(3))
             self.factors.append(tuple(fac))
             self.levels.append(_Level(shape, periodic))
+        n = len(self.levels)
+        self.coarsest = self.levels[-1]
+        self._all = tuple(range(n))
+        self._down = tuple(range(n - 1))                # levels that smooth and restrict
+        self._up = tuple(reversed(range(n - 1)))        # ... and, back up, prolong and smooth
 
     # ------------------------------------------------------------------ set-up
-    @ti.kernel
-    def _fine_couplings(self, a: ti.template(), cf: ti.template(), out: ti.template()):
-        for I in ti.grouped(cf):
-            c = 0.0
-            if self.f.face_kind[a][I] == INTERIOR:
-                c = cf[I]
-            out[I] = c
+    @ti.func
+    def _coarsen(self, fine: ti.template(), coarse: ti.template(), fac: ti.template()):
+        """Galerkin coarse diagonal and face couplings of ``coarse`` from ``fine``."""
+        fvec = ti.Vector(fac)
+        ti.loop_config(serialize=coarse.serial)
+        for I in ti.grouped(ti.ndrange(*coarse.shape)):
+            coarse.diag[I] = 0.0
+        ti.loop_config(serialize=fine.serial)
+        for I in ti.grouped(ti.ndrange(*fine.shape)):
+            coarse.diag[I // fvec] += fine.diag[I]
+        for a in ti.static(range(3)):
+            ti.loop_config(serialize=coarse.serial)
+            for I in ti.grouped(ti.ndrange(*coarse.cf[a].shape)):
+                coarse.cf[a][I] = 0.0
+            ti.loop_config(serialize=fine.serial)
+            for I in ti.grouped(ti.ndrange(*fine.cf[a].shape)):
+                c = fine.cf[a][I]
+                if c != 0.0:
+                    J = I // fvec
+                    if I[a] % fvec[a] == 0:
+                        coarse.cf[a][J] += c
+                    else:
+                        # coupling inside one aggregate: drops out of P^T A P's diagonal twice
+                        coarse.diag[J] -= 2.0 * c
+
+    @ti.func
+    def _fine_operator(self, L0: ti.template()):
+        for a in ti.static(range(3)):
+            ti.loop_config(serialize=L0.serial)
+            for I in ti.grouped(ti.ndrange(*L0.cf[a].shape)):
+                c = 0.0
+                if self.f.face_kind[a][I] == INTERIOR:
+                    c = self.ps.cf[a][I]
+                L0.cf[a][I] = c
+        ti.loop_config(serialize=L0.serial)
+        for I in ti.grouped(ti.ndrange(*L0.shape)):
+            L0.diag[I] = self.ps.diag[I] if self.f.fluid[I] else 0.0
+
+    @ti.func
+    def _fix_empty(self, lv: ti.template()):
+        ti.loop_config(serialize=lv.serial)
+        for I in ti.grouped(ti.ndrange(*lv.shape)):
+            if lv.diag[I] <= 0.0:
+                lv.diag[I] = 1.0
 
     @ti.kernel
-    def _coarse_diag(self, fine_diag: ti.template(), coarse_diag: ti.template(), fx: ti.i32, fy: ti.i32, fz: ti.i32):
-        for I in ti.grouped(coarse_diag):
-            coarse_diag[I] = 0.0
-        for I in ti.grouped(fine_diag):
-            J = ti.Vector([I[0] // fx, I[1] // fy, I[2] // fz])
-            coarse_diag[J] += fine_diag[I]
-
-    @ti.kernel
-    def _coarse_faces(self, a: ti.template(), fine_cf: ti.template(), coarse_cf: ti.template(),
-                      coarse_diag: ti.template(), fx: ti.i32, fy: ti.i32, fz: ti.i32, n_fine_a: ti.i32,
-                      periodic_a: ti.i32):
-        fvec = ti.Vector([fx, fy, fz])
-        for I in ti.grouped(coarse_cf):
-            coarse_cf[I] = 0.0
-        for I in ti.grouped(fine_cf):
-            c = fine_cf[I]
-            if c != 0.0:
-                J = ti.Vector([I[0] // fx, I[1] // fy, I[2] // fz])
-                if I[a] % fvec[a] == 0:
-                    coarse_cf[J] += c
-                else:
-                    # coupling inside one aggregate: drops out of P^T A P's diagonal twice
-                    Jc = J
-                    coarse_diag[Jc] -= 2.0 * c
-
     def setup(self):
-        ps = self.ps
-        L0 = self.level0
-        for a in range(3):
-            self._fine_couplings(a, ps.cf[a], L0.cf[a])
-        self._active_diag(ps.diag, L0.diag)
-        for lvl in range(1, len(self.levels)):
-            fine, coarse = self.levels[lvl - 1], self.levels[lvl]
-            fx, fy, fz = self.factors[lvl - 1]
-            self._coarse_diag(fine.diag, coarse.diag, fx, fy, fz)
-            for a in range(3):
-                self._coarse_faces(a, fine.cf[a], coarse.cf[a], coarse.diag, fx, fy, fz,
-                                   fine.shape[a], int(fine.periodic[a]))
-        for lv in self.levels:
-            self._fix_empty(lv.diag)
+        """The levels' operators from the solver's diagonal and face coefficients."""
+        self._fine_operator(self.level0)
+        for lvl in ti.static(self._down):
+            self._coarsen(self.levels[lvl], self.levels[lvl + 1], self.factors[lvl])
+        for lvl in ti.static(self._all):
+            self._fix_empty(self.levels[lvl])
 
-    @ti.kernel
-    def _active_diag(self, src: ti.template(), dst: ti.template()):
-        for I in ti.grouped(src):
-            dst[I] = src[I] if self.f.fluid[I] else 0.0
-
-    @ti.kernel
-    def _fix_empty(self, diag: ti.template()):
-        for I in ti.grouped(diag):
-            if diag[I] <= 0.0:
-                diag[I] = 1.0
-
-    # ------------------------------------------------------------------ cycle kernels
+    # ------------------------------------------------------------------ cycle
     @ti.func
     def _wrap(self, I, shape: ti.template(), periodic: ti.template(), a: ti.template(), step: ti.template()):
         J = I
@@ -146,73 +154,74 @@ class Multigrid:
                 s += lv.cf[a][I + ea] * src[Jp]
         return s
 
-    @ti.kernel
-    def _jacobi_sweep(self, lv: ti.template(), src: ti.template(), dst: ti.template(), first: ti.i32):
-        """dst = src + omega D^-1 (b - A src); with ``first`` src is taken as zero."""
+    @ti.func
+    def _smooth(self, lv: ti.template(), from_zero: ti.template()):
+        """``nu`` damped Jacobi sweeps, ping-ponging between x and t (ending in x);
+        ``from_zero``: the first sweep starts from x = 0."""
         w = ti.static(self.omega)
-        for I in ti.grouped(dst):
-            if first:
-                dst[I] = w * lv.b[I] / lv.diag[I]
-            else:
-                r = lv.b[I] - lv.diag[I] * src[I] + self._offdiag(lv, src, I)
-                dst[I] = src[I] + w * r / lv.diag[I]
+        for s in ti.static(range(self.nu)):
+            src, dst = ti.static((lv.x, lv.t) if s % 2 == 0 else (lv.t, lv.x))
+            ti.loop_config(serialize=lv.serial)
+            for I in ti.grouped(ti.ndrange(*lv.shape)):
+                if ti.static(from_zero and s == 0):
+                    dst[I] = w * lv.b[I] / lv.diag[I]
+                else:
+                    r = lv.b[I] - lv.diag[I] * src[I] + self._offdiag(lv, src, I)
+                    dst[I] = src[I] + w * r / lv.diag[I]
+        if ti.static(self.nu % 2 == 1):
+            ti.loop_config(serialize=lv.serial)
+            for I in ti.grouped(ti.ndrange(*lv.shape)):
+                lv.x[I] = lv.t[I]
 
-    @ti.kernel
-    def _restrict_residual(self, lv: ti.template(), coarse: ti.template(), fx: ti.i32, fy: ti.i32, fz: ti.i32):
-        for I in ti.grouped(coarse.b):
+    @ti.func
+    def _restrict_residual(self, lv: ti.template(), coarse: ti.template(), fac: ti.template()):
+        fvec = ti.Vector(fac)
+        ti.loop_config(serialize=coarse.serial)
+        for I in ti.grouped(ti.ndrange(*coarse.shape)):
             coarse.b[I] = 0.0
-        for I in ti.grouped(lv.x):
+        ti.loop_config(serialize=lv.serial)
+        for I in ti.grouped(ti.ndrange(*lv.shape)):
             r = lv.b[I] - lv.diag[I] * lv.x[I] + self._offdiag(lv, lv.x, I)
-            coarse.b[ti.Vector([I[0] // fx, I[1] // fy, I[2] // fz])] += r
+            coarse.b[I // fvec] += r
 
-    @ti.kernel
-    def _prolong_add(self, lv: ti.template(), coarse: ti.template(), fx: ti.i32, fy: ti.i32, fz: ti.i32):
-        for I in ti.grouped(lv.x):
-            lv.x[I] += coarse.x[ti.Vector([I[0] // fx, I[1] // fy, I[2] // fz])]
+    @ti.func
+    def _prolong_add(self, lv: ti.template(), coarse: ti.template(), fac: ti.template()):
+        fvec = ti.Vector(fac)
+        ti.loop_config(serialize=lv.serial)
+        for I in ti.grouped(ti.ndrange(*lv.shape)):
+            lv.x[I] += coarse.x[I // fvec]
 
-    @ti.kernel
-    def _copy(self, src: ti.template(), dst: ti.template()):
-        for I in ti.grouped(src):
-            dst[I] = src[I]
-
-    @ti.kernel
-    def _coarse_solve(self, lv: ti.template(), sweeps: ti.i32):
-        """Symmetric Gauss-Seidel sweeps from zero, serial (the coarsest level is tiny)."""
-        for I in ti.grouped(lv.x):
-            lv.x[I] = 0.0
+    @ti.func
+    def _coarse_solve(self, lv: ti.template()):
+        """Symmetric Gauss-Seidel sweeps from zero, serial (the coarsest level is tiny); an
+        even number of sweeps (forward then backward) keeps the operator symmetric."""
         nx, ny, nz = ti.static(lv.shape)
         ti.loop_config(serialize=True)
-        for s in range(sweeps):
+        for I in ti.grouped(ti.ndrange(nx, ny, nz)):
+            lv.x[I] = 0.0
+        ti.loop_config(serialize=True)
+        for s in range(2 * (self.coarse_sweeps // 2)):
             for ii in range(nx * ny * nz):
                 idx = ii if s % 2 == 0 else nx * ny * nz - 1 - ii
                 I = ti.Vector([idx // (ny * nz), (idx // nz) % ny, idx % nz])
                 lv.x[I] = (lv.b[I] + self._offdiag(lv, lv.x, I)) / lv.diag[I]
 
-    def _smooth(self, lv, sweeps, from_zero):
-        """Damped Jacobi, ping-ponging between x and t (an even count ends in x)."""
-        for s in range(sweeps):
-            src, dst = (lv.x, lv.t) if s % 2 == 0 else (lv.t, lv.x)
-            self._jacobi_sweep(lv, src, dst, 1 if (from_zero and s == 0) else 0)
-        if sweeps % 2 == 1:
-            self._copy(lv.t, lv.x)
+    @ti.func
+    def _copy(self, lv: ti.template(), src: ti.template(), dst: ti.template()):
+        ti.loop_config(serialize=lv.serial)
+        for I in ti.grouped(ti.ndrange(*lv.shape)):
+            dst[I] = src[I]
 
-    def _cycle(self, lvl):
-        lv = self.levels[lvl]
-        if lvl == len(self.levels) - 1:
-            # an even number of sweeps (forward then backward) keeps the operator symmetric
-            self._coarse_solve(lv, 2 * (self.coarse_sweeps // 2))
-            return
-        coarse = self.levels[lvl + 1]
-        fx, fy, fz = self.factors[lvl]
-        self._smooth(lv, self.nu, True)
-        self._restrict_residual(lv, coarse, fx, fy, fz)
-        self._cycle(lvl + 1)
-        self._prolong_add(lv, coarse, fx, fy, fz)
-        self._smooth(lv, self.nu, False)
-
+    @ti.func
     def vcycle(self):
-        """z = M^-1 r for the pressure solver's r and z."""
-        L0 = self.level0
-        self._copy(self.ps.r, L0.b)
-        self._cycle(0)
-        self._copy(L0.x, self.ps.z)
+        """z = M^-1 r for the pressure solver's r and z (top-level loops: call it at the top
+        level of a kernel)."""
+        self._copy(self.level0, self.ps.r, self.level0.b)
+        for lvl in ti.static(self._down):
+            self._smooth(self.levels[lvl], True)
+            self._restrict_residual(self.levels[lvl], self.levels[lvl + 1], self.factors[lvl])
+        self._coarse_solve(self.coarsest)
+        for lvl in ti.static(self._up):
+            self._prolong_add(self.levels[lvl], self.levels[lvl + 1], self.factors[lvl])
+            self._smooth(self.levels[lvl], False)
+        self._copy(self.level0, self.level0.x, self.ps.z)

@@ -41,7 +41,8 @@ class PressureSolver(FaceSystem):
         f = self.f
         h = ti.static(f.h[a])
         area = ti.static(f.face_area[a])
-        for I in ti.grouped(self.cf[a]):
+        ti.loop_config(serialize=self.serial)
+        for I in ti.grouped(ti.ndrange(*self.cf[a].shape)):
             kind = f.face_kind[a][I]
             c = 0.0
             ea = ti.Vector([0, 0, 0])
@@ -88,7 +89,8 @@ class PressureSolver(FaceSystem):
         V = ti.static(f.cell_volume)
         c_comp = V / (f.R_specific * f.T0 * dt)
         disp = 0.0
-        for I in ti.grouped(self.diag):
+        ti.loop_config(serialize=self.serial)
+        for I in ti.grouped(ti.ndrange(*self.diag.shape)):
             if f.fluid[I]:
                 dg = c_comp * f.eps_g[I]
                 b = -V * (f.eps_g[I] - f.eps_g_prev[I]) * f.rho[I] / dt

@@ -42,7 +42,8 @@ class GasSolver:
         f = self.f
         x = ti.static(self.pressure.x)
         h = ti.static(f.h[a])
-        for I in ti.grouped(f.u[a]):
+        ti.loop_config(serialize=self.f.serial)
+        for I in ti.grouped(ti.ndrange(*f.u[a].shape)):
             kind = f.face_kind[a][I]
             ea = ti.Vector([0, 0, 0])
             ea[a] = 1
@@ -63,7 +64,8 @@ class GasSolver:
         f = self.f
         inflow = 0.0
         outflow = 0.0
-        for I in ti.grouped(f.u[a]):
+        ti.loop_config(serialize=self.f.serial)
+        for I in ti.grouped(ti.ndrange(*f.u[a].shape)):
             kind = f.face_kind[a][I]
             if kind == INLET or kind == OUTLET:
                 _, side = f.boundary_cell(a, I)
@@ -81,7 +83,8 @@ class GasSolver:
         x = ti.static(self.pressure.x)
         V = ti.static(f.cell_volume)
         acc = 0.0
-        for I in ti.grouped(f.p):
+        ti.loop_config(serialize=self.f.serial)
+        for I in ti.grouped(ti.ndrange(*f.p.shape)):
             if f.fluid[I]:
                 rho_old = f.rho[I]
                 f.p[I] += x[I]
@@ -112,6 +115,7 @@ class GasSolver:
     @ti.kernel
     def _max_abs(self, fld: ti.template()) -> ti.f64:
         m = 0.0
-        for I in ti.grouped(fld):
+        ti.loop_config(serialize=self.f.serial)
+        for I in ti.grouped(ti.ndrange(*fld.shape)):
             ti.atomic_max(m, ti.abs(fld[I]))
         return m

@@ -101,7 +101,8 @@ class MPPIC:
     @ti.kernel
     def compute_stress(self):
         ip = self.ip
-        for I in ti.grouped(self.tau):
+        ti.loop_config(serialize=self.ip.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.tau.shape)):
             es = ip.eps_s[I]
             self.tau[I] = self.P_s * es ** self.b / ti.max(self.eps_cp - es, self.eps_reg * (1.0 - es))
 

@@ -66,7 +66,8 @@ class ImplicitPacking:
     def _faces(self, a: ti.template(), dt: ti.f64):
         g = self.g
         h = ti.static(g.h[a])
-        for I in ti.grouped(self.uc[a]):
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.uc[a].shape)):
             c = 0.0
             dc = 0.0
             if g.face_kind[a][I] == INTERIOR:
@@ -93,7 +94,8 @@ class ImplicitPacking:
     def _assemble(self) -> ti.f64:
         g = self.g
         total = 0.0
-        for I in ti.grouped(self.system.diag):
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.system.diag.shape)):
             if g.fluid[I]:
                 dg = 1.0
                 for a in ti.static(range(3)):
@@ -115,7 +117,8 @@ class ImplicitPacking:
         g = self.g
         x = ti.static(self.system.x)
         h = ti.static(g.h[a])
-        for I in ti.grouped(self.uc[a]):
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.uc[a].shape)):
             u = 0.0
             if self.dcoef[a][I] > 0.0:
                 ea = ti.Vector([0, 0, 0])
@@ -132,7 +135,8 @@ class ImplicitPacking:
         """A wall face takes the packing velocity of its cell's far face, so that the parcels
         of a cell packed against a wall can be relieved (the wall itself reflects them)."""
         g = self.g
-        for I in ti.grouped(self.uc[a]):
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.uc[a].shape)):
             ea = ti.Vector([0, 0, 0])
             ea[a] = 1
             if g.face_kind[a][I] != INTERIOR:
