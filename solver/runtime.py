@@ -6,6 +6,7 @@ drops all fields (only done between independent runs).
 """
 from __future__ import annotations
 
+import atexit
 import os
 
 import taichi as ti
@@ -56,7 +57,21 @@ def init(arch: str = "cpu", threads: int | None = None, device_memory_GB: float 
             kwargs["device_memory_GB"] = float(device_memory_GB)
     ti.init(**kwargs)
     _state["arch"] = key
+    if not _state.get("atexit"):
+        # Taichi writes its offline-cache index when the program is finalised, which does not
+        # happen at every interpreter exit (a test session's kernels were found unindexed):
+        # finalise explicitly, so the next run finds every kernel compiled in this one
+        atexit.register(reset)
+        _state["atexit"] = True
     return arch
+
+
+def reset() -> None:
+    """Finalise Taichi (writing the kernel-cache index) and forget the set-up; all fields are
+    gone afterwards and the next ``init`` starts afresh."""
+    if _state["arch"] is not None:
+        ti.reset()
+        _state["arch"] = None
 
 
 def serial_loops(n_items: int) -> bool:

@@ -10,11 +10,15 @@ if not SHARED.exists():  # a clone that carries shared/ inside
     SHARED = ROOT / "shared"
 
 
-@pytest.fixture(scope="session", autouse=True)
+@pytest.fixture(scope="module", autouse=True)
 def taichi_cpu():
+    """Taichi on the CPU for each test module, finalised after it: finalising writes the
+    kernel-cache index, so a suite that is stopped part-way still leaves the modules it
+    finished compiled for the next run (CI needs a warm cache to finish in time)."""
     import solver.runtime
     solver.runtime.init("cpu", threads=int(os.environ.get("REACTOR_DESIGNER_THREADS", "2")))
     yield
+    solver.runtime.reset()
 
 
 @pytest.fixture(scope="session")
