@@ -85,7 +85,12 @@ def serial_loops(n_items: int) -> bool:
     key = _state["arch"]
     if key is not None and key[0] != "cpu":
         return False
-    limit = int(os.environ.get("REACTOR_DESIGNER_SERIAL_CELLS", SERIAL_LOOP_CELLS))
+    raw = os.environ.get("REACTOR_DESIGNER_SERIAL_CELLS", str(SERIAL_LOOP_CELLS))
+    try:
+        limit = int(raw)
+    except ValueError:
+        raise ValueError(f"REACTOR_DESIGNER_SERIAL_CELLS: {raw!r} is not a whole number of cells "
+                         f"(0 keeps every grid loop parallel; default {SERIAL_LOOP_CELLS})") from None
     return int(n_items) <= limit
 
 
