@@ -39,8 +39,7 @@ def init(arch: str = "cpu", threads: int | None = None, device_memory_GB: float 
     key = (arch, threads, device_memory_GB, debug)
     if _state["arch"] == key:
         return arch
-    cache = os.environ.get("REACTOR_DESIGNER_CACHE",
-                           os.path.join(os.path.expanduser("~"), ".cache", "reactor-designer", "taichi"))
+    cache = cache_dir()
     # Taichi's default keeps only 100 MB of compiled kernels and evicts the least recently
     # used quarter beyond that; one test suite compiles ~200 MB, so the default made every
     # CI run recompile from cold (45 min instead of minutes). Keep the whole cache.
@@ -64,6 +63,13 @@ def init(arch: str = "cpu", threads: int | None = None, device_memory_GB: float 
         atexit.register(reset)
         _state["atexit"] = True
     return arch
+
+
+def cache_dir() -> str:
+    """Where compiled kernels are cached: ``$REACTOR_DESIGNER_CACHE`` or
+    ``~/.cache/reactor-designer/taichi``."""
+    return os.environ.get("REACTOR_DESIGNER_CACHE",
+                          os.path.join(os.path.expanduser("~"), ".cache", "reactor-designer", "taichi"))
 
 
 def reset() -> None:
