@@ -144,9 +144,10 @@ class FaceSystem:
                 self.d[I] = self.z[I] + (self.rz_new[None] / self.rz[None]) * self.d[I]
         self.rz[None] = self.rz_new[None]
 
-    def solve_system(self, target: float) -> int:
-        """CG from x = 0 until sum |b - A x| <= target (or the iteration limit)."""
-        res = self.start()
+    def solve_system(self, target: float, warm: bool = False) -> int:
+        """CG until sum |b - A x| <= target (or the iteration limit), from x = 0, or with
+        ``warm`` from the x the caller left in ``self.x`` (a guess close to the solution)."""
+        res = self.true_residual() if warm else self.start()
         it = 0
         if res > target:
             if self.mg is not None:

@@ -19,7 +19,7 @@ Per parcel, each step, after the gas step:
      (``_correct``), and the parcels of an overpacked cell move apart about their
      centroid (a cluster smaller than a cell, which the grid cannot see). A bed that lands
      as a block stops at close pack and a packed bed stays put (0.1 mm/s); in a bubbling
-     box the 99.9th-percentile cell stays within 0.02 of close pack in about 95 % of the
+     box the 99.9th-percentile cell stays within 0.02 of close pack in about 93-96 % of the
      steps and peaks at 0.65-0.70;
    * ``snider``: Snider 2001, eqs. 39-41, as MFiX-PIC reads them: per direction the
      stress-driven change ``du = -dt dtau/dx / (rho_p eps_s (1 + dt D))`` is applied only

@@ -20,6 +20,16 @@ pack D is tiny and the correction vanishes.
 Linearised (D from the predicted fraction ``a*``), solved by the same multigrid-preconditioned
 CG as the pressure (``solver.linear_system``), to a residual of 1e-6 of the solids volume.
 Walls and outlets carry no correction flux.
+
+The face coupling ``c = dt D / h^2`` (the square of how many cells the correction reaches in
+a step) is capped at ``MAX_COUPLING`` = 100. A coupling ``c`` moves solids across a face by
+``c * (a_L - a_R) / a_f`` cells in the step; the parcels' correction is clamped below 0.9 of
+a cell per axis (``MPPIC._correct``), so from c = 100 every difference larger than the
+relief margin (0.005) already asks for the whole clamped displacement, and a larger
+coupling changes nothing the parcels can do. Uncapped, D beyond close pack is 1e4-1e5
+times that of the rest of the bed: small dense islands in a nearly diagonal system, which
+took the preconditioned CG 100-170 iterations on a 1e5-cell bubbling bed instead of 20-25
+(measured: ``reactor-designer bench``, 1e6 parcels, 2.3 s a step against 0.95 s).
 """
 import taichi as ti
 
@@ -28,10 +38,12 @@ from ..linear_system import FaceSystem
 
 f32, f64 = ti.f32, ti.f64
 
+MAX_COUPLING = 100.0     # cap of dt D / h^2 on a face (see the module docstring)
+
 
 @ti.data_oriented
 class ImplicitPacking:
-    def __init__(self, scene, gas, interphase, max_coupling: float = 1e8):
+    def __init__(self, scene, gas, interphase, max_coupling: float = MAX_COUPLING):
         self.g = gas
         self.ip = interphase
         prm = scene.physics.mppic
@@ -106,10 +118,12 @@ class ImplicitPacking:
                     dg += self.system.cf[a][lo] + self.system.cf[a][hi]
                 self.system.diag[I] = dg
                 self.system.rhs[I] = self.ip.eps_s[I]
+                self.system.x[I] = self.ip.eps_s[I]      # the guess: no correction
                 total += self.ip.eps_s[I]
             else:
                 self.system.diag[I] = 1.0
                 self.system.rhs[I] = 0.0
+                self.system.x[I] = 0.0
         return total
 
     @ti.kernel
@@ -152,7 +166,7 @@ class ImplicitPacking:
         for a in range(3):
             self._faces(a, dt)
         total = self._assemble()
-        self.last_iterations = self.system.solve_system(1e-6 * total + 1e-300)
+        self.last_iterations = self.system.solve_system(1e-6 * total + 1e-300, warm=True)
         for a in range(3):
             self._correction(a)
         for a in range(3):
