@@ -10,14 +10,17 @@ outlet on top. The box is sized so that there are about 10 parcels per cell of t
 Timing: ``warmup`` steps first (kernel compilation, the bed starting to move), then
 ``repeats`` timings of ``steps`` whole steps each (``model.step`` + ``model.stable_dt``),
 pressure solved to the scene's relative tolerance (1e-8 by default, stated in the table);
-the figure is the median over repeats of wall / (steps * parcels).
+the figure is the median over repeats of wall / (steps * parcels). Then ``steps`` more
+steps with a ``solver.phase_timer.PhaseTimer`` give the share of each phase of the step
+(deposit, gas predictor, pressure solve, solid stress, parcel push, packing solve and
+correction, effects, sort), printed under each row.
 """
 from __future__ import annotations
 
 import statistics
 import time
 
-__all__ = ["bubbling_box_scene", "bench_one", "bench", "format_table", "MODELS"]
+__all__ = ["bubbling_box_scene", "bench_one", "bench", "format_table", "format_phases", "MODELS"]
 
 MODELS = ("mppic",)
 D_P = 500e-6
@@ -64,6 +67,7 @@ def _plant_scene(plant, n_parcels):
 def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 3, plant=None,
               pressure_tolerance: float = 1e-8) -> dict:
     from solver.model import Model
+    from solver.phase_timer import PhaseTimer
     scene = _plant_scene(plant, n_parcels) if plant else bubbling_box_scene(n_parcels, pressure_tolerance=pressure_tolerance)
     model = Model(scene)
     model.initialize()
@@ -85,13 +89,21 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
             ps += n
             iters.append(r.pressure_iterations)
         per.append((time.perf_counter() - t0) * 1e9 / ps)
+    # the shares of the phases, in a pass of their own (the timer syncs around each phase)
+    timer = PhaseTimer()
+    model.phase_timer = timer
+    for _ in range(steps):
+        r = model.step(dt)
+        dt = model.stable_dt(r)
+    model.phase_timer = None
     g = scene.grid
     return {"parcels": model.parcels.n, "cells": g.n_cells, "grid": "x".join(map(str, g.shape)),
             "parcels_per_cell": model.parcels.n / g.n_cells, "steps": steps, "repeats": repeats,
             "warmup_s": warm_s, "ns_per_parcel_step": statistics.median(per), "ns_min": min(per),
             "ns_max": max(per), "pressure_iterations": statistics.mean(iters),
             "pressure_tolerance": scene.numerics.pressure_tolerance,
-            "ms_per_step": statistics.median(per) * model.parcels.n * 1e-6, "dt_s": dt}
+            "ms_per_step": statistics.median(per) * model.parcels.n * 1e-6, "dt_s": dt,
+            "phase_shares": timer.shares()}
 
 
 def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20, warmup: int = 10,
@@ -108,6 +120,7 @@ def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20,
         rows.append(row)
         if echo:
             echo(format_table([row], header=not rows[:-1]))
+            echo(format_phases(row))
     return rows
 
 
@@ -122,3 +135,9 @@ def format_table(rows, header=True) -> str:
     for r in rows:
         lines.append("  ".join(f"{f.format(r[c]):>12}" for c, f in cols))
     return "\n".join(lines)
+
+
+def format_phases(row) -> str:
+    """One line: the share of each phase of the step, in percent (phases under 0.05 % left out)."""
+    parts = [f"{k} {100 * v:.1f}" for k, v in row["phase_shares"].items() if v >= 5e-4]
+    return f"  phases (% of the step, {row['parcels']} parcels): " + ", ".join(parts)

@@ -24,6 +24,7 @@ from .gas import GasFields, GasSolver
 from .grid import INLET, OUTLET, build_geometry
 from .interphase import Interphase
 from .parcels import ParcelStore, seed_initial_beds
+from .phase_timer import phase
 from .scene import Scene, SceneError
 from .solids.mppic import MPPIC
 
@@ -86,6 +87,7 @@ class Model:
         # the grid's solids fraction is deposited at the start of a step and from the
         # predicted positions; after a step it is refreshed from the parcels when read
         self._fraction_stale = False
+        self.phase_timer = None     # a solver.phase_timer.PhaseTimer times each phase of a step (bench)
 
     # ------------------------------------------------------------------ set-up
     def _reference_pressure(self):
@@ -129,19 +131,32 @@ class Model:
     def step(self, dt: float) -> StepReport:
         if not self._initialized:
             self.initialize()
+        t = self.phase_timer
+        if t is None:
+            return self._step(dt, None)
+        with t.step():
+            return self._step(dt, t)
+
+    def _step(self, dt: float, t) -> StepReport:
         ip, gas = self.interphase, self.gas
-        ip.deposit(dt)
+        self.gas_solver.phase_timer = t
+        self.solids.phase_timer = t
+        with phase(t, "deposit"):
+            ip.deposit(dt)
         led = self.gas_solver.step(dt)
         gas.eps_g_prev.copy_from(gas.eps_g)
-        self.solids.compute_stress()
-        ip.face_data(self.solids.tau)
+        with phase(t, "stress"):
+            self.solids.compute_stress()
+            ip.face_data(self.solids.tau)
         self.solids.removed_mass[None] = 0.0
         self.solids.removed_count[None] = 0
-        self.solids.push(dt)
+        with phase(t, "parcel_push"):
+            self.solids.push(dt)
         self.solids.correct(dt)
-        for e in self.effects:
-            if hasattr(e, "after_parcels"):
-                e.after_parcels(self, dt)
+        with phase(t, "effects"):
+            for e in self.effects:
+                if hasattr(e, "after_parcels"):
+                    e.after_parcels(self, dt)
         out_kg = float(self.solids.removed_mass[None])
         out_n = int(self.solids.removed_count[None])
         self.solids_out_kg += out_kg
@@ -149,7 +164,8 @@ class Model:
         self.step_count += 1
         self.time_s += dt
         if out_n or self.step_count % self.scene.numerics.sort_interval_steps == 0:
-            self.parcels.compact_and_sort()
+            with phase(t, "sort"):
+                self.parcels.compact_and_sort()
         vmax = self.gas_solver.max_velocity()
         report = StepReport(dt, led.inflow_kg, led.outflow_kg, led.accumulation_kg, led.iterations, led.converged,
                             out_kg, out_n, float(self.solids.max_speed[None]), float(self.solids.max_travel[None]),

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import taichi as ti
 
 from ..grid import INTERIOR, OUTLET, INLET
+from ..phase_timer import phase
 from .momentum import MomentumPredictor
 from .pressure import PressureSolver
 
@@ -34,6 +35,7 @@ class GasSolver:
     def __init__(self, fields, tolerance: float = 1e-8, max_iterations: int = 500, preconditioner: str = "mg"):
         self.f = fields
         self.momentum = MomentumPredictor(fields)
+        self.phase_timer = None      # set by the Model for a timed step (solver.phase_timer)
         self.pressure = PressureSolver(fields, tolerance, max_iterations, preconditioner)
         self.last = GasStepLedger()
 
@@ -95,17 +97,20 @@ class GasSolver:
 
     def step(self, dt: float) -> GasStepLedger:
         f = self.f
-        self.momentum.run(dt)
-        ref = f.inflow_kg_s + f.gas_mass() / 1.0
-        it = self.pressure.solve(dt, ref)
-        for a in range(3):
-            self._correct_velocity(a)
-        inflow = outflow = 0.0
-        for a in range(3):
-            io = self._boundary_flows(a)
-            inflow += float(io[0])
-            outflow += float(io[1])
-        acc = self._update_pressure_density()
+        t = self.phase_timer
+        with phase(t, "gas_predictor"):
+            self.momentum.run(dt)
+        with phase(t, "pressure_solve"):
+            ref = f.inflow_kg_s + f.gas_mass() / 1.0
+            it = self.pressure.solve(dt, ref)
+            for a in range(3):
+                self._correct_velocity(a)
+            inflow = outflow = 0.0
+            for a in range(3):
+                io = self._boundary_flows(a)
+                inflow += float(io[0])
+                outflow += float(io[1])
+            acc = self._update_pressure_density()
         self.last = GasStepLedger(inflow * dt, outflow * dt, acc, it, self.pressure.converged())
         return self.last
 

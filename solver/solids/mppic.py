@@ -48,6 +48,7 @@ import taichi as ti
 
 from .. import drag
 from ..grid import INTERIOR, OUTLET
+from ..phase_timer import phase
 from .packing import ImplicitPacking
 
 f32, f64 = ti.f32, ti.f64
@@ -96,6 +97,7 @@ class MPPIC:
         self.max_speed = ti.field(f64, shape=())
         self.max_travel = ti.field(f64, shape=())
         self.nonfinite = ti.field(ti.i32, shape=())
+        self.phase_timer = None      # set by the Model for a timed step (solver.phase_timer)
 
     # ------------------------------------------------------------------ grid-side
     @ti.kernel
@@ -351,9 +353,11 @@ class MPPIC:
         """Implicit stress: deposit the predicted state, solve the packing, correct parcels."""
         if self.packing is None or self.pc.n == 0:
             return
-        self.ip.deposit_volume()
-        self.packing.solve(dt)
-        self._correct(self.pc.n, dt)
+        with phase(self.phase_timer, "packing_solve"):
+            self.ip.deposit_volume()
+            self.packing.solve(dt)
+        with phase(self.phase_timer, "packing_correct"):
+            self._correct(self.pc.n, dt)
 
     @ti.kernel
     def prime_drag(self, n: ti.i32):

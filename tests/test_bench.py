@@ -1,0 +1,48 @@
+"""The bench's phase timer: it partitions a step without changing it."""
+import numpy as np
+from typer.testing import CliRunner
+
+from reactor_designer import cli
+from reactor_designer.bench import bubbling_box_scene
+from solver.model import Model
+from solver.phase_timer import PHASES, PhaseTimer
+
+N_PARCELS = 3000
+
+
+def _run(steps, timer=None):
+    m = Model(bubbling_box_scene(N_PARCELS))
+    m.initialize()
+    m.phase_timer = timer
+    dt = m.dt_s
+    for _ in range(steps):
+        dt = m.stable_dt(m.step(dt))
+    return m
+
+
+def test_phase_timer_leaves_the_step_unchanged():
+    """A timed run is the same run: parcels bit for bit (a grid this small runs its grid loops
+    and deposition on one thread), and every phase an MP-PIC cold-flow step has took time;
+    the effects phase, with no effect listed, none to speak of."""
+    steps = 12
+    timer = PhaseTimer()
+    plain = _run(steps)
+    timed = _run(steps, timer)
+    n = plain.parcels.n
+    assert timed.parcels.n == n
+    np.testing.assert_array_equal(timed.parcels.x.to_numpy()[:n], plain.parcels.x.to_numpy()[:n])
+    np.testing.assert_array_equal(timed.gas.p.to_numpy(), plain.gas.p.to_numpy())
+    for name in ("deposit", "gas_predictor", "pressure_solve", "stress", "parcel_push", "packing_solve",
+                 "packing_correct"):
+        assert timer.seconds[name] > 0.0, name
+    assert timer.seconds["effects"] < 0.01 * timer.total_s
+    assert set(timer.shares()) == set(PHASES)
+
+
+def test_bench_prints_phases_and_the_figure_last():
+    r = CliRunner().invoke(cli.app, ["bench", "--parcels", str(N_PARCELS), "--steps", "2", "--warmup", "1",
+                                     "--repeats", "1", "--threads", "2"])
+    assert r.exit_code == 0, r.output
+    lines = r.output.strip().splitlines()
+    assert lines[-1].startswith("ns_per_parcel_step=") and float(lines[-1].split("=")[1]) > 0
+    assert any(line.strip().startswith("phases (% of the step") and "pressure_solve" in line for line in lines)
