@@ -15,6 +15,7 @@ is not paid for in launches; loops of a small grid run on one thread
 import taichi as ti
 
 from . import runtime
+from .cell_loops import for_cells, sum_cells
 from .grid import INTERIOR
 
 f64 = ti.f64
@@ -50,27 +51,30 @@ class FaceSystem:
 
     # ------------------------------------------------------------------ operator
     @ti.func
+    def _apply_cell(self, I, ctx: ti.template()):
+        src, dst = ti.static(ctx)
+        f = self.f
+        if f.fluid[I]:
+            acc = self.diag[I] * src[I]
+            for a in ti.static(range(3)):
+                ea = ti.Vector([0, 0, 0])
+                ea[a] = 1
+                lo, _ = f.wrap_face(a, I)
+                hi, _ = f.wrap_face(a, I + ea)
+                if f.face_kind[a][lo] == INTERIOR:
+                    J, _ = f.wrap_cell(I - ea)
+                    acc -= self.cf[a][lo] * src[J]
+                if f.face_kind[a][hi] == INTERIOR:
+                    J, _ = f.wrap_cell(I + ea)
+                    acc -= self.cf[a][hi] * src[J]
+            dst[I] = acc
+        else:
+            dst[I] = 0.0
+
+    @ti.func
     def _apply(self, src: ti.template(), dst: ti.template()):
         """dst = A src on gas cells (zero elsewhere); a top-level loop."""
-        f = self.f
-        ti.loop_config(serialize=self.serial)
-        for I in ti.grouped(ti.ndrange(*self.shape)):
-            if f.fluid[I]:
-                acc = self.diag[I] * src[I]
-                for a in ti.static(range(3)):
-                    ea = ti.Vector([0, 0, 0])
-                    ea[a] = 1
-                    lo, _ = f.wrap_face(a, I)
-                    hi, _ = f.wrap_face(a, I + ea)
-                    if f.face_kind[a][lo] == INTERIOR:
-                        J, _ = f.wrap_cell(I - ea)
-                        acc -= self.cf[a][lo] * src[J]
-                    if f.face_kind[a][hi] == INTERIOR:
-                        J, _ = f.wrap_cell(I + ea)
-                        acc -= self.cf[a][hi] * src[J]
-                dst[I] = acc
-            else:
-                dst[I] = 0.0
+        for_cells(self.shape, self.serial, self._apply_cell, ti.static((src, dst)))
 
     @ti.kernel
     def apply(self, src: ti.template(), dst: ti.template()):
@@ -78,26 +82,31 @@ class FaceSystem:
         self._apply(src, dst)
 
     # ------------------------------------------------------------------ CG
+    @ti.func
+    def _start_cell(self, I, ctx: ti.template()):
+        self.x[I] = 0.0
+        self.r[I] = self.rhs[I]
+        return ti.abs(self.r[I])
+
     @ti.kernel
     def start(self) -> ti.f64:
         """x = 0, r = b; returns sum |r|."""
-        s = 0.0
-        ti.loop_config(serialize=self.serial)
-        for I in ti.grouped(ti.ndrange(*self.shape)):
-            self.x[I] = 0.0
-            self.r[I] = self.rhs[I]
-            s += ti.abs(self.r[I])
+        s = sum_cells(self.shape, self.serial, self._start_cell, 0)
         return s
+
+    @ti.func
+    def _dot_cell(self, I, ctx: ti.template()):
+        u, v = ti.static(ctx)
+        return u[I] * v[I]
 
     @ti.kernel
     def cg_step(self) -> ti.f64:
         """q = A d, alpha = r.z / d.q, x += alpha d, r -= alpha q; returns sum |r|, or -1
         (and changes nothing) where d.q <= 0."""
         self._apply(self.d, self.q)
-        self.dq[None] = 0.0
-        ti.loop_config(serialize=self.serial)
-        for I in ti.grouped(ti.ndrange(*self.shape)):
-            self.dq[None] += self.d[I] * self.q[I]
+        self.dq[None] = sum_cells(self.shape, self.serial, self._dot_cell, ti.static((self.d, self.q)))
+        # the update and its norm as one flat loop: measured faster than by rows (a reduction
+        # with stores; the rows' form runs it at about half the speed)
         s = 0.0
         ti.loop_config(serialize=self.serial)
         for I in ti.grouped(ti.ndrange(*self.shape)):
@@ -111,16 +120,19 @@ class FaceSystem:
             out = -1.0
         return out
 
+    @ti.func
+    def _residual_cell(self, I, ctx: ti.template()):
+        res = 0.0
+        if self.f.fluid[I]:
+            self.r[I] = self.rhs[I] - self.q[I]
+            res = ti.abs(self.r[I])
+        return res
+
     @ti.kernel
     def true_residual(self) -> ti.f64:
         """r = b - A x from scratch on gas cells; returns sum |r|."""
         self._apply(self.x, self.q)
-        s = 0.0
-        ti.loop_config(serialize=self.serial)
-        for I in ti.grouped(ti.ndrange(*self.shape)):
-            if self.f.fluid[I]:
-                self.r[I] = self.rhs[I] - self.q[I]
-                s += ti.abs(self.r[I])
+        s = sum_cells(self.shape, self.serial, self._residual_cell, 0)
         return s
 
     @ti.kernel
@@ -132,17 +144,16 @@ class FaceSystem:
             ti.loop_config(serialize=self.serial)
             for I in ti.grouped(ti.ndrange(*self.shape)):
                 self.z[I] = self.r[I] / self.diag[I]
-        self.rz_new[None] = 0.0
-        ti.loop_config(serialize=self.serial)
-        for I in ti.grouped(ti.ndrange(*self.shape)):
-            self.rz_new[None] += self.r[I] * self.z[I]
-        ti.loop_config(serialize=self.serial)
-        for I in ti.grouped(ti.ndrange(*self.shape)):
-            if first:
-                self.d[I] = self.z[I]
-            else:
-                self.d[I] = self.z[I] + (self.rz_new[None] / self.rz[None]) * self.d[I]
+        self.rz_new[None] = sum_cells(self.shape, self.serial, self._dot_cell, ti.static((self.r, self.z)))
+        for_cells(self.shape, self.serial, self._direction_cell, first)
         self.rz[None] = self.rz_new[None]
+
+    @ti.func
+    def _direction_cell(self, I, first):
+        if first:
+            self.d[I] = self.z[I]
+        else:
+            self.d[I] = self.z[I] + (self.rz_new[None] / self.rz[None]) * self.d[I]
 
     def solve_system(self, target: float, warm: bool = False) -> int:
         """CG until sum |b - A x| <= target (or the iteration limit), from x = 0, or with

@@ -100,6 +100,13 @@ def serial_loops(n_items: int) -> bool:
     return int(n_items) <= limit
 
 
+def outer_axis_loops() -> bool:
+    """Whether grid loops run as a parallel loop over the first axis with the other two
+    inside (``solver.cell_loops``): on the CPU backend (and before ``init``), not on the GPU."""
+    key = _state["arch"]
+    return key is None or key[0] == "cpu"
+
+
 def serial_scatter() -> bool:
     """Whether the parcel-to-grid scatters (deposition) should run on one thread: on the CPU
     backend with fewer than ``PARALLEL_SCATTER_THREADS`` threads, never on the GPU."""

@@ -20,6 +20,7 @@ work of a coarse level.
 import taichi as ti
 
 from .. import runtime
+from ..cell_loops import for_cells
 from ..grid import INTERIOR
 
 f64 = ti.f64
@@ -155,26 +156,28 @@ class Multigrid:
         return s
 
     @ti.func
+    def _jacobi_cell(self, I, ctx: ti.template()):
+        lv, src, dst, first = ti.static(ctx)
+        w = ti.static(self.omega)
+        if ti.static(first):
+            dst[I] = w * lv.b[I] / lv.diag[I]
+        else:
+            r = lv.b[I] - lv.diag[I] * src[I] + self._offdiag(lv, src, I)
+            dst[I] = src[I] + w * r / lv.diag[I]
+
+    @ti.func
     def _smooth(self, lv: ti.template(), from_zero: ti.template()):
         """``nu`` damped Jacobi sweeps, ping-ponging between x and t (ending in x);
         ``from_zero``: the first sweep starts from x = 0."""
-        w = ti.static(self.omega)
         for s in ti.static(range(self.nu)):
             src, dst = ti.static((lv.x, lv.t) if s % 2 == 0 else (lv.t, lv.x))
-            ti.loop_config(serialize=lv.serial)
-            for I in ti.grouped(ti.ndrange(*lv.shape)):
-                if ti.static(from_zero and s == 0):
-                    dst[I] = w * lv.b[I] / lv.diag[I]
-                else:
-                    r = lv.b[I] - lv.diag[I] * src[I] + self._offdiag(lv, src, I)
-                    dst[I] = src[I] + w * r / lv.diag[I]
+            for_cells(lv.shape, lv.serial, self._jacobi_cell, ti.static((lv, src, dst, from_zero and s == 0)))
         if ti.static(self.nu % 2 == 1):
-            ti.loop_config(serialize=lv.serial)
-            for I in ti.grouped(ti.ndrange(*lv.shape)):
-                lv.x[I] = lv.t[I]
+            self._copy(lv, lv.t, lv.x)
 
     @ti.func
     def _restrict_residual(self, lv: ti.template(), coarse: ti.template(), fac: ti.template()):
+        # a flat loop: its atomic adds ran slower by rows (measured)
         fvec = ti.Vector(fac)
         ti.loop_config(serialize=coarse.serial)
         for I in ti.grouped(ti.ndrange(*coarse.shape)):
@@ -185,11 +188,13 @@ class Multigrid:
             coarse.b[I // fvec] += r
 
     @ti.func
+    def _prolong_cell(self, I, ctx: ti.template()):
+        lv, coarse, fvec = ti.static(ctx)
+        lv.x[I] += coarse.x[I // ti.Vector(fvec)]
+
+    @ti.func
     def _prolong_add(self, lv: ti.template(), coarse: ti.template(), fac: ti.template()):
-        fvec = ti.Vector(fac)
-        ti.loop_config(serialize=lv.serial)
-        for I in ti.grouped(ti.ndrange(*lv.shape)):
-            lv.x[I] += coarse.x[I // fvec]
+        for_cells(lv.shape, lv.serial, self._prolong_cell, ti.static((lv, coarse, fac)))
 
     @ti.func
     def _coarse_solve(self, lv: ti.template()):
@@ -207,10 +212,13 @@ class Multigrid:
                 lv.x[I] = (lv.b[I] + self._offdiag(lv, lv.x, I)) / lv.diag[I]
 
     @ti.func
+    def _copy_cell(self, I, ctx: ti.template()):
+        src, dst = ti.static(ctx)
+        dst[I] = src[I]
+
+    @ti.func
     def _copy(self, lv: ti.template(), src: ti.template(), dst: ti.template()):
-        ti.loop_config(serialize=lv.serial)
-        for I in ti.grouped(ti.ndrange(*lv.shape)):
-            dst[I] = src[I]
+        for_cells(lv.shape, lv.serial, self._copy_cell, ti.static((src, dst)))
 
     @ti.func
     def vcycle(self):
