@@ -7,7 +7,7 @@ is a top-level loop: call it at the top level of a kernel (or of a ``ti.func`` c
 * CPU: a parallel loop over the first axis with the other two inside, so that the
   innermost (contiguous) axis is a plain counted loop the compiler vectorises. Measured on
   the 2-core VM (37 x 37 x 73 f64, 2 threads): a 7-point stencil 0.43 ms against 0.97 ms as
-  one flat ``ti.grouped(ti.ndrange(...))`` loop, a copy 0.16 ms against 0.41 ms.
+  one flat ``ti.grouped(ti.ndrange(...))`` loop, a copy 0.16-0.18 ms against 0.19-0.24 ms.
 * GPU: one flat parallel loop over every index (the first axis alone would leave most of
   the device idle).
 
