@@ -22,14 +22,15 @@ CG as the pressure (``solver.linear_system``), to a residual of 1e-6 of the soli
 Walls and outlets carry no correction flux.
 
 The face coupling ``c = dt D / h^2`` (the square of how many cells the correction reaches in
-a step) is capped at ``MAX_COUPLING`` = 100. A coupling ``c`` moves solids across a face by
-``c * (a_L - a_R) / a_f`` cells in the step; the parcels' correction is clamped below 0.9 of
-a cell per axis (``MPPIC._correct``), so from c = 100 every difference larger than the
-relief margin (0.005) already asks for the whole clamped displacement, and a larger
-coupling changes nothing the parcels can do. Uncapped, D beyond close pack is 1e4-1e5
-times that of the rest of the bed: small dense islands in a nearly diagonal system, which
-took the preconditioned CG 100-170 iterations on a 1e5-cell bubbling bed instead of 20-25
-(measured: ``reactor-designer bench``, 1e6 parcels, 2.3 s a step against 0.95 s).
+a step) is capped at ``MAX_COUPLING`` = 1e8. Beyond close pack D is 1e4-1e5 times that of
+the rest of the bed: small dense islands in a nearly diagonal system, which take the
+preconditioned CG 100-170 iterations on a bubbling 1e5-cell bed (``reactor-designer
+bench``, 1e6 parcels) where the pressure takes 27. A cap of 100 (where the parcels'
+clamped correction, below 0.9 cell per axis, can no longer follow) cut that to 20-26 and
+the step from 2.3 s to 1.0 s, but raised the pseudo-2-D bed's pressure drop from +1.1/+1.8 %
+over its weight to +3.2/+3.5 % (two 3 s runs each; a cap of 1e3: +2.2 %, 57-83 iterations),
+so the projection's strength near close pack matters to the bed's weight balance and the
+cap stays high. The CG starts from the predicted fraction (no correction).
 """
 import taichi as ti
 
@@ -38,7 +39,7 @@ from ..linear_system import FaceSystem
 
 f32, f64 = ti.f32, ti.f64
 
-MAX_COUPLING = 100.0     # cap of dt D / h^2 on a face (see the module docstring)
+MAX_COUPLING = 1e8       # cap of dt D / h^2 on a face (see the module docstring)
 
 
 @ti.data_oriented
