@@ -87,7 +87,18 @@ class Model:
         # the grid's solids fraction is deposited at the start of a step and from the
         # predicted positions; after a step it is refreshed from the parcels when read
         self._fraction_stale = False
-        self.phase_timer = None     # a solver.phase_timer.PhaseTimer times each phase of a step (bench)
+        self._phase_timer = None
+
+    @property
+    def phase_timer(self):
+        """A ``solver.phase_timer.PhaseTimer`` timing each phase of a step (bench), or None."""
+        return self._phase_timer
+
+    @phase_timer.setter
+    def phase_timer(self, timer):
+        self._phase_timer = timer
+        self.gas_solver.phase_timer = timer
+        self.solids.phase_timer = timer
 
     # ------------------------------------------------------------------ set-up
     def _reference_pressure(self):
@@ -139,8 +150,6 @@ class Model:
 
     def _step(self, dt: float, t) -> StepReport:
         ip, gas = self.interphase, self.gas
-        self.gas_solver.phase_timer = t
-        self.solids.phase_timer = t
         with phase(t, "deposit"):
             ip.deposit(dt)
         led = self.gas_solver.step(dt)
