@@ -49,6 +49,26 @@ def _balance(in_kg, out_kg, change_kg, inventory_kg) -> dict:
     return {"in_kg": _f(in_kg), "out_kg": _f(out_kg), "change_kg": _f(change_kg), "relative_error": _f(rel)}
 
 
+def _solids_forces(s: dict, win, meta: dict) -> dict | None:
+    """Time-averaged vertical forces on the solids (N, upward positive) over the window.
+
+    A bed in a steady state is held by the gas (drag and pressure gradient: the pressure drop
+    times the area), the walls (bounces off the distributor and the side walls) and the solid
+    stress (the packing correction's velocity change, which takes momentum where contacts
+    stop parcels): ``weight = gas + wall + stress``. The model's contacts should move no net
+    momentum; ``stress`` shows how far they do."""
+    if "solids_wall_force_N" not in s or not np.isfinite(s["solids_wall_force_N"][win]).all():
+        return None
+    g = float(meta.get("gravity_m_s2", 9.80665))
+    rho_p = float(meta.get("solids_density_kg_m3", 0.0))
+    rho_g = float(meta.get("gas_density_kg_m3", 0.0))
+    buoy = 1.0 - rho_g / rho_p if rho_p > 0 else 1.0
+    weight = float(np.mean(s["solids_inventory_kg"][win])) * g * buoy
+    wall = float(np.mean(s["solids_wall_force_N"][win]))
+    stress = float(np.mean(s["solids_stress_force_N"][win]))
+    return {"buoyant_weight": _f(weight), "wall": _f(wall), "stress": _f(stress), "gas": _f(weight - wall - stress)}
+
+
 def summarize(results_path, run_meta: dict | None = None) -> dict:
     """The summary (contract keys for cold flow) from ``results.h5`` and the run's metadata."""
     run_meta = dict(run_meta or {})
@@ -95,6 +115,7 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
         "gas": _balance(np.sum(s["gas_in_kg"][win]), np.sum(s["gas_out_kg"][win]),
                         np.sum(s["gas_accumulation_kg"][win]), np.mean(s["gas_mass_kg"][win])),
     }
+    out["solids_vertical_forces_N"] = _solids_forces(s, win, meta)
     unc = {q: batch_means_half_width(s[q][win]) for q in HEADLINE}
     unc["method"] = f"batch means ({N_BATCHES} batches), 95 % half-width of the time average"
     out["uncertainty"] = unc
@@ -124,6 +145,9 @@ def aggregate_replicates(summaries: list[dict], seeds: list[int]) -> dict:
            for p in summaries[0]["axial_profile"]]
     base["axial_profile"] = [{"z_m": p["z_m"], "solids_fraction": _f(e), "bulk_density_kg_m3": _f(e * r)}
                              for p, e, r in zip(summaries[0]["axial_profile"], prof, rho)]
+    forces = [sm.get("solids_vertical_forces_N") for sm in summaries]
+    if all(forces):
+        base["solids_vertical_forces_N"] = {k: _f(np.mean([fc[k] for fc in forces])) for k in forces[0]}
     base["wall_time_s"] = _f(sum(sm["wall_time_s"] for sm in summaries))
     base["steps"] = int(sum(sm["steps"] for sm in summaries))
     unc = {q: summaries[0]["uncertainty"].get(q) for q in HEADLINE}

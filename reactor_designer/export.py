@@ -27,7 +27,7 @@ def summary_rows(summary: dict) -> list[dict]:
     rows = []
 
     def unit_of(key):
-        for suf, u in (("_Pa", "Pa"), ("_m", "m"), ("_kg", "kg"), ("_s", "s"), ("_kg_m3", "kg/m^3")):
+        for suf, u in (("_Pa", "Pa"), ("_N", "N"), ("_m", "m"), ("_kg", "kg"), ("_s", "s"), ("_kg_m3", "kg/m^3")):
             if key.endswith(suf):
                 return u
         return ""

@@ -9,7 +9,10 @@ run goes on (``h5py.File(path, "r", libver="latest", swmr=True)``; :func:`open_r
 * ``/grid/{origin, cell_size, shape, fluid, z_m}``: the grid, gas-cell mask, layer centres.
 * ``/series/<column>`` (N,): one row per sample (every ``sample_interval_s``, exactly);
   columns in :data:`SERIES`; ledger columns (``gas_in_kg``, ...) are sums over the steps
-  since the previous row; ``/series/axial_solids_fraction`` (N, nz).
+  since the previous row; ``solids_wall_force_N`` and ``solids_stress_force_N`` are the mean
+  vertical force (upward positive) of the walls' bounces and of the solid stress (the
+  packing correction) on the solids since the previous row; ``/series/axial_solids_fraction``
+  (N, nz).
 * ``/fields/mean/{eps_s, u_g, u_s}``: time averages over the samples inside the averaging
   window (solids fraction; gas velocity at cell centres, (nx, ny, nz, 3); solids velocity,
   solids-volume weighted, NaN where no solids passed); ``/fields/mean/n_samples``,
@@ -36,10 +39,15 @@ SERIES = (
     "pressure_drop_Pa", "pressure_drop_rows_Pa", "bed_height_m", "solids_inventory_kg", "n_parcels",
     "gas_mass_kg", "gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg",
     "pressure_iterations_mean", "pressure_iterations_max", "pressure_unconverged_steps", "steps",
-    "max_gas_speed_m_s", "max_parcel_speed_m_s",
+    "max_gas_speed_m_s", "max_parcel_speed_m_s", "solids_wall_force_N", "solids_stress_force_N",
 )
 _LEDGER = ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "pressure_iterations",
-           "pressure_iterations_max", "pressure_unconverged_steps", "steps", "parcel_steps")
+           "pressure_iterations_max", "pressure_unconverged_steps", "steps", "parcel_steps",
+           "solids_wall_impulse_Ns", "solids_stress_impulse_Ns")
+# series and ledger counters a file or checkpoint of an earlier version may lack (NaN rows,
+# counters from zero)
+_SERIES_ADDED = ("solids_wall_force_N", "solids_stress_force_N")
+_LEDGER_ADDED = ("solids_wall_impulse_Ns", "solids_stress_impulse_Ns")
 _CHUNK = 1024
 
 
@@ -157,8 +165,10 @@ class ResultsWriter:
         if os.path.exists(self.path):
             with open_results(self.path) as old:
                 for name in list(SERIES) + ["axial_solids_fraction"]:
-                    src = old[f"series/{name}"]
-                    data = src[: self.rows]
+                    if name in _SERIES_ADDED and f"series/{name}" not in old:
+                        data = np.full(self.rows, np.nan)       # a file of an earlier version
+                    else:
+                        data = old[f"series/{name}"][: self.rows]
                     if len(data) < self.rows:
                         raise RuntimeError(f"{self.path}: series/{name} holds {len(data)} rows, the checkpoint {self.rows}")
                     dst = f[f"series/{name}"]
@@ -209,6 +219,17 @@ class ResultsWriter:
         c["steps"] += 1
         c["parcel_steps"] += self.model.parcels.n
 
+    def _collect_impulses(self):
+        """Vertical momentum the walls and the solid stress gave the solids since the last
+        collection (N s, upward positive), into the ledger counters."""
+        take = getattr(self.model.solids, "take_impulses", None)
+        if take is None:
+            return
+        wall, stress = take()
+        up = -1.0 if self.model.scene.physics.gravity[2] > 0 else 1.0
+        self.counters["solids_wall_impulse_Ns"] += up * float(wall[2])
+        self.counters["solids_stress_impulse_Ns"] += up * float(stress[2])
+
     def sample(self, sim):
         """Every sample time: one row of the time series, and the time-average sums."""
         m = self.model
@@ -216,8 +237,11 @@ class ResultsWriter:
             return  # a resumed run's start: that row is already in the file
         c, last = self.counters, self.at_last_row
         r = sim.last_report
+        t_last = self._last_time()
+        self._collect_impulses()
         z, prof = m.axial_solids_fraction()
         steps = c["steps"] - last["steps"]
+        span = m.time_s - t_last if math.isfinite(t_last) else 0.0
         row = {
             "time_s": m.time_s, "step": m.step_count, "dt_s": r.dt_s if r else m.dt_s,
             "wall_time_s": self.wall_offset_s + sim.elapsed_wall_s, "parcel_steps": c["parcel_steps"],
@@ -233,6 +257,8 @@ class ResultsWriter:
         }
         for k in ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg"):
             row[k] = c[k] - last[k]
+        for k, key in (("solids_wall_force_N", "solids_wall_impulse_Ns"), ("solids_stress_force_N", "solids_stress_impulse_Ns")):
+            row[k] = (c[key] - last[key]) / span if span > 0 else 0.0
         c["pressure_iterations_max"] = 0.0
         self.at_last_row = dict(c)
         self._buffer.append([float(row[k]) for k in SERIES])
@@ -307,6 +333,7 @@ class ResultsWriter:
 
     # ------------------------------------------------------------------ checkpoint state
     def state(self, sim=None) -> dict:
+        self._collect_impulses()
         st = {f"writer/counters/{k}": np.float64(v) for k, v in self.counters.items()}
         st.update({f"writer/at_last_row/{k}": np.float64(v) for k, v in self.at_last_row.items()})
         wall = self.wall_offset_s + (sim.elapsed_wall_s if sim is not None else 0.0)
@@ -319,8 +346,10 @@ class ResultsWriter:
         return st
 
     def _load_state(self, st: dict):
-        self.counters = {k: float(st[f"writer/counters/{k}"]) for k in _LEDGER}
-        self.at_last_row = {k: float(st[f"writer/at_last_row/{k}"]) for k in _LEDGER}
+        self.counters = {k: float(st.get(f"writer/counters/{k}", 0.0) if k in _LEDGER_ADDED
+                                  else st[f"writer/counters/{k}"]) for k in _LEDGER}
+        self.at_last_row = {k: float(st.get(f"writer/at_last_row/{k}", 0.0) if k in _LEDGER_ADDED
+                                     else st[f"writer/at_last_row/{k}"]) for k in _LEDGER}
         self.rows = int(st["writer/rows"])
         self.snaps = int(st["writer/snaps"])
         self.parcel_rows = int(st["writer/parcel_rows"])

@@ -99,7 +99,11 @@ def packed_bed():
     run(m, 0.7)                                     # the bed settles from 0.58 to close pack
     x0 = m.parcels.x.to_numpy()[: m.parcels.n].copy()
     dps = []
+    m.solids.take_impulses()                        # from here on: the walls' and the stress's share
     run(m, 0.9, on_step=lambda mm, r: dps.append(mm.pressure_drop_Pa()))
+    wall, stress = m.solids.take_impulses()
+    _packed["held_N"] = (float(np.mean(dps)) * lx * ly, wall[2] / 0.2, stress[2] / 0.2,
+                         m.solids_inventory_kg() * G * (1 - rho_in / rho_p))
     # parcels stay put: mean speed from their displacement over the last 0.2 s
     dx = m.parcels.x.to_numpy()[: m.parcels.n] - x0
     dx[:, :2] -= np.round(dx[:, :2] / lx) * lx        # periodic sides: nearest image
@@ -129,6 +133,16 @@ def test_packed_bed_ergun():
     """Gas below u_mf through a packed bed: Ergun's pressure drop at the bed's own voidage."""
     dp, expected, _ = _packed_bed_once()
     assert dp == pytest.approx(expected, rel=0.05)
+
+
+def test_packed_bed_weight_is_held_by_gas_walls_and_stress():
+    """Newton's second law for the solids at rest: over 0.2 s the bed's buoyant weight equals
+    what the gas carries (pressure drop times area: Ergun's, less than the weight) plus what
+    the distributor's bounces and the packing correction give the parcels, within 2 %."""
+    _packed_bed_once()
+    gas, wall, stress, weight = _packed["held_N"]
+    assert gas < 0.9 * weight and wall + stress > 0.1 * weight      # not a fluidized bed
+    assert gas + wall + stress == pytest.approx(weight, rel=0.02)
 
 
 def test_packed_bed_parcels_stay_put():

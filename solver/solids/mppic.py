@@ -18,7 +18,13 @@ Per parcel, each step, after the gas step:
      cell's mean solids velocity) and relieves overpacked cells by displacement
      (``_correct``), and the parcels of an overpacked cell move apart about their
      centroid (a cluster smaller than a cell, which the grid cannot see). A bed that lands
-     as a block stops at close pack and a packed bed stays put (0.1 mm/s); in a bubbling
+     as a block stops at close pack and a packed bed stays put (0.1 mm/s). The stops are
+     not handed on to the solids a parcel runs into, so the correction is not momentum-
+     conserving: ``stress_impulse`` sums what it gives the solids (a pseudo-2-D bubbling
+     bed: a net downward 2.5 % of its weight, carried by the gas as extra pressure drop).
+     Handing each face's momentum back to the solids around the same face (tried) keeps
+     the total but lets a compacting column fall on and loses parcels out of the top: the
+     exchange needs the partner across the face, not the face's neighbourhood; in a bubbling
      box the 99.9th-percentile cell stays within 0.02 of close pack in about 93-96 % of the
      steps and peaks at 0.65-0.70;
    * ``snider``: Snider 2001, eqs. 39-41, as MFiX-PIC reads them: per direction the
@@ -97,6 +103,11 @@ class MPPIC:
         self.max_speed = ti.field(f64, shape=())
         self.max_travel = ti.field(f64, shape=())
         self.nonfinite = ti.field(ti.i32, shape=())
+        # momentum given to the solids (N s, f64, summed until ``take_impulses``) by the walls
+        # (bounces) and by the stress (the packing correction's velocity change, or Snider's):
+        # with drag, the pressure-gradient force and gravity, the solids' momentum balance
+        self.wall_impulse = ti.Vector.field(3, f64, shape=())
+        self.stress_impulse = ti.Vector.field(3, f64, shape=())
         self.phase_timer = None      # set by the Model for a timed step (solver.phase_timer)
 
     # ------------------------------------------------------------------ grid-side
@@ -201,6 +212,7 @@ class MPPIC:
                         usp = ti.cast(ip.mean_solids_velocity(x, own), f32)
                         du = -dtf * gt / (rp * es_p * (1.0 + dtf * Dd))
                         sv = usp - vt
+                        dsn = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                         for a in ti.static(range(3)):
                             corr = 0.0
                             if gt[a] <= 0.0:
@@ -208,6 +220,10 @@ class MPPIC:
                             else:
                                 corr = ti.min(ti.max(du[a], enp1 * sv[a]), 0.0)
                             vt[a] += corr
+                            dsn[a] = corr
+                        if dsn.norm() > 0.0:
+                            m_p = ti.cast(pc.w[p], f64) * ti.cast(rp, f64) * (math.pi / 6.0) * ti.cast(d, f64) ** 3
+                            self.stress_impulse[None] += m_p * ti.cast(dsn, f64)
                 # collision damping and return to isotropy
                 if ti.static(self.damping):
                     cnt = ip.count[own]
@@ -248,6 +264,9 @@ class MPPIC:
                     vt = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                 x_new = x + ti.cast(vt, f64) * dt
                 xw, vw, left = self._move_with_walls(x, x_new, vt)
+                if left == 0 and (vw - vt).norm() > 0.0:
+                    m_p = ti.cast(pc.w[p], f64) * ti.cast(rp, f64) * (math.pi / 6.0) * ti.cast(d, f64) ** 3
+                    self.wall_impulse[None] += m_p * ti.cast(vw - vt, f64)
                 if left == 1:
                     pc.cell[p] = -1
                     self.removed_mass[None] += ti.cast(pc.w[p], f64) * ti.cast(rp, f64) * (math.pi / 6.0) * ti.cast(d, f64) ** 3
@@ -340,6 +359,12 @@ class MPPIC:
                     dx[a] = ti.min(ti.max(dx[a], -0.9 * self.g.h[a]), 0.9 * self.g.h[a])
                 if dx.norm() > 0.0:
                     xw, vw, left = self._move_with_walls(x, x + dx, vn)
+                    if left == 0:
+                        m_p = ti.cast(pc.w[p], f64) * ti.cast(pc.rho[p], f64) * (math.pi / 6.0) * ti.cast(pc.d[p], f64) ** 3
+                        if (vn - v).norm() > 0.0:
+                            self.stress_impulse[None] += m_p * ti.cast(vn - v, f64)
+                        if (vw - vn).norm() > 0.0:
+                            self.wall_impulse[None] += m_p * ti.cast(vw - vn, f64)
                     if left == 1:
                         pc.cell[p] = -1
                         self.removed_mass[None] += ti.cast(pc.w[p], f64) * ti.cast(pc.rho[p], f64) * (math.pi / 6.0) * ti.cast(pc.d[p], f64) ** 3
@@ -348,6 +373,14 @@ class MPPIC:
                         pc.x[p] = xw
                         pc.v[p] = ti.cast(vw, f32)
                         pc.cell[p] = pc.cell_of(xw)
+
+    def take_impulses(self):
+        """(wall, stress) momentum given to the solids since the last call, N s (3-vectors)."""
+        w = self.wall_impulse.to_numpy().astype(float)
+        st = self.stress_impulse.to_numpy().astype(float)
+        self.wall_impulse.fill(0.0)
+        self.stress_impulse.fill(0.0)
+        return w, st
 
     def correct(self, dt: float):
         """Implicit stress: deposit the predicted state, solve the packing, correct parcels."""
