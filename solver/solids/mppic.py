@@ -121,6 +121,12 @@ class MPPIC:
 
     # ------------------------------------------------------------------ parcel push
     @ti.func
+    def _mass(self, p):
+        """Mass of parcel p (kg, f64): weight x density x sphere volume."""
+        pc = self.pc
+        return ti.cast(pc.w[p], f64) * ti.cast(pc.rho[p], f64) * (math.pi / 6.0) * ti.cast(pc.d[p], f64) ** 3
+
+    @ti.func
     def _move_with_walls(self, x_old, x_new, v):
         """Reflect at walls, wrap periodic axes, flag outlet crossings. Returns (x, v, left)."""
         g = self.g
@@ -222,7 +228,7 @@ class MPPIC:
                             vt[a] += corr
                             dsn[a] = corr
                         if dsn.norm() > 0.0:
-                            m_p = ti.cast(pc.w[p], f64) * ti.cast(rp, f64) * (math.pi / 6.0) * ti.cast(d, f64) ** 3
+                            m_p = self._mass(p)
                             self.stress_impulse[None] += m_p * ti.cast(dsn, f64)
                 # collision damping and return to isotropy
                 if ti.static(self.damping):
@@ -265,11 +271,11 @@ class MPPIC:
                 x_new = x + ti.cast(vt, f64) * dt
                 xw, vw, left = self._move_with_walls(x, x_new, vt)
                 if left == 0 and (vw - vt).norm() > 0.0:
-                    m_p = ti.cast(pc.w[p], f64) * ti.cast(rp, f64) * (math.pi / 6.0) * ti.cast(d, f64) ** 3
+                    m_p = self._mass(p)
                     self.wall_impulse[None] += m_p * ti.cast(vw - vt, f64)
                 if left == 1:
                     pc.cell[p] = -1
-                    self.removed_mass[None] += ti.cast(pc.w[p], f64) * ti.cast(rp, f64) * (math.pi / 6.0) * ti.cast(d, f64) ** 3
+                    self.removed_mass[None] += self._mass(p)
                     self.removed_count[None] += 1
                 else:
                     pc.x[p] = xw
@@ -360,14 +366,14 @@ class MPPIC:
                 if dx.norm() > 0.0:
                     xw, vw, left = self._move_with_walls(x, x + dx, vn)
                     if left == 0:
-                        m_p = ti.cast(pc.w[p], f64) * ti.cast(pc.rho[p], f64) * (math.pi / 6.0) * ti.cast(pc.d[p], f64) ** 3
+                        m_p = self._mass(p)
                         if (vn - v).norm() > 0.0:
                             self.stress_impulse[None] += m_p * ti.cast(vn - v, f64)
                         if (vw - vn).norm() > 0.0:
                             self.wall_impulse[None] += m_p * ti.cast(vw - vn, f64)
                     if left == 1:
                         pc.cell[p] = -1
-                        self.removed_mass[None] += ti.cast(pc.w[p], f64) * ti.cast(pc.rho[p], f64) * (math.pi / 6.0) * ti.cast(pc.d[p], f64) ** 3
+                        self.removed_mass[None] += self._mass(p)
                         self.removed_count[None] += 1
                     else:
                         pc.x[p] = xw
