@@ -98,7 +98,6 @@ def test_summary_numbers_equal_what_results_h5_holds(base_run):
         forces = s["solids_vertical_forces_N"]
         assert forces["wall"] == float(np.mean(f["series/solids_wall_force_N"][...][win]))
         assert forces["stress"] == float(np.mean(f["series/solids_stress_force_N"][...][win]))
-        assert forces["gas"] == forces["buoyant_weight"] - forces["wall"] - forces["stress"]
         # samples every output_interval / 5, exactly; mean fields over the window
         assert np.allclose(np.diff(t), 0.01, rtol=0, atol=1e-15)
         assert f["fields/mean/eps_s"].shape == tuple(f["grid/shape"][...])

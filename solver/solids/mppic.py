@@ -21,7 +21,7 @@ Per parcel, each step, after the gas step:
      as a block stops at close pack and a packed bed stays put (0.1 mm/s). The stops are
      not handed on to the solids a parcel runs into, so the correction is not momentum-
      conserving: ``stress_impulse`` sums what it gives the solids (a pseudo-2-D bubbling
-     bed: a net downward 2.5 % of its weight, carried by the gas as extra pressure drop).
+     bed: a net downward 1-2.5 % of its weight, carried by the gas as extra pressure drop).
      Handing each face's momentum back to the solids around the same face (tried) keeps
      the total but lets a compacting column fall on and loses parcels out of the top: the
      exchange needs the partner across the face, not the face's neighbourhood; in a bubbling
