@@ -224,3 +224,22 @@ def test_closed_vessel_conserves_parcels_and_mass():
     assert m.parcels.n == n0 and m.parcels_out == 0
     assert m.parcels.mass_kg() == mass0
     assert m.gas.gas_mass() == pytest.approx(gas0, rel=1e-7)
+
+
+def test_parcels_leaving_through_the_outlet_are_all_counted():
+    """Fine powder blown out of a box: every parcel is either still in or counted as out, and
+    the solids mass closes to round-off (inventory + counted outflow = initial)."""
+    d, rho_p = 60e-6, 1500.0                         # u_t about 0.16 m/s, gas at 1 m/s
+    rho_in = 101325.0 / (AIR.specific_gas_constant * 293.15)
+    U = 1.0
+    sc = box_scene((0.03, 0.03, 0.06), (3, 3, 6), gas=AIR, inlet_kg_s=rho_in * U * 0.03 * 0.03, outlet_Pa=101325.0,
+                   materials=(SolidsMaterial("powder", rho_p, (d,)),),
+                   initial_beds=(InitialBed("powder", 0.0, 0.03, 0.02),),
+                   numerics=Numerics(n_parcels=1200, dt_initial_s=1e-4, dt_max_s=1e-3, sort_interval_steps=5))
+    m = Model(sc)
+    m.initialize()
+    n0, mass0 = m.parcels.n, m.parcels.mass_kg()
+    run(m, 0.12)
+    assert m.parcels_out > 0.2 * n0                  # a real outflow: the removals were exercised
+    assert m.parcels.n + m.parcels_out == n0
+    assert m.parcels.mass_kg() + m.solids_out_kg == pytest.approx(mass0, rel=1e-9)

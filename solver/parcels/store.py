@@ -99,18 +99,13 @@ class ParcelStore:
 
     @ti.kernel
     def _update_cells(self, n: ti.i32):
+        # every slot below n holds a live parcel: a removed parcel's -1 left in a slot that
+        # the compaction refilled would silently kill the parcel moved there
         for p in range(n):
-            if self.cell[p] >= 0:
-                self.cell[p] = self.cell_of(self.x[p])
+            self.cell[p] = self.cell_of(self.x[p])
 
     def update_cells(self):
-        self._mark_alive(self.n)
         self._update_cells(self.n)
-
-    @ti.kernel
-    def _mark_alive(self, n: ti.i32):
-        for p in range(n):
-            self.cell[p] = 0
 
     @ti.kernel
     def _count_cells(self, n: ti.i32):
