@@ -138,7 +138,8 @@ def test_packed_bed_ergun():
 def test_packed_bed_weight_is_held_by_gas_walls_and_stress():
     """Newton's second law for the solids at rest: over 0.2 s the bed's buoyant weight equals
     what the gas carries (pressure drop times area: Ergun's, less than the weight) plus what
-    the distributor's bounces and the packing correction give the parcels, within 2 %."""
+    the distributor (bounces, and the packing stops' reactions handed down the column to it)
+    and the packing correction give the parcels, within 2 %."""
     _packed_bed_once()
     gas, wall, stress, weight = _packed["held_N"]
     assert gas < 0.9 * weight and wall + stress > 0.1 * weight      # not a fluidized bed
@@ -243,3 +244,35 @@ def test_parcels_leaving_through_the_outlet_are_all_counted():
     assert m.parcels_out > 0.2 * n0                  # a real outflow: the removals were exercised
     assert m.parcels.n + m.parcels_out == n0
     assert m.parcels.mass_kg() + m.solids_out_kg == pytest.approx(mass0, rel=1e-9)
+
+
+def test_packing_correction_conserves_solids_momentum():
+    """Contacts are internal forces: in a fully periodic box (no walls) the packing
+    correction of a dense cluster running into resting solids changes velocities a lot but
+    leaves the solids' total momentum as it was, to round-off."""
+    sc = box_scene((0.08, 0.08, 0.08), (8, 8, 8), periodic=(True, True, True),
+                   physics=Physics(gravity=(0.0, 0.0, 0.0), mppic=MPPICParams(eps_cp=0.6)),
+                   materials=(SolidsMaterial("glass", 2500.0, (400e-6,)),),
+                   initial_beds=(InitialBed("glass", 0.0, 0.08, 0.3),), numerics=Numerics(n_parcels=6000))
+    m = Model(sc)
+    m.initialize()
+    pc = m.parcels
+    n = pc.n
+    x, v = pc.x.to_numpy(), pc.v.to_numpy()
+    rng = np.random.default_rng(1)
+    k = n // 3                                       # a cluster at about 0.75 solids fraction
+    x[:k] = 0.04 + (rng.random((k, 3)) - 0.5) * 0.018
+    v[:] = 0.0
+    v[:k, 0] = 0.5
+    v[:k] += rng.normal(0.0, 0.1, (k, 3))
+    pc.x.from_numpy(x)
+    pc.v.from_numpy(v)
+    pc.update_cells()
+    mass = pc.w.to_numpy()[:n] * pc.rho.to_numpy()[:n] * np.pi / 6 * pc.d.to_numpy()[:n].astype(float) ** 3
+    v0 = pc.v.to_numpy()[:n].astype(float)
+    m.solids.correct(1e-3)
+    v1 = pc.v.to_numpy()[:n].astype(float)
+    moved = (mass[:, None] * np.abs(v1 - v0)).sum(0)
+    change = (mass[:, None] * (v1 - v0)).sum(0)
+    assert moved[0] > 0.05 * (mass * v0[:, 0]).sum()             # the correction acted
+    assert np.all(np.abs(change) < 1e-6 * moved.max())             # f32 velocities: round-off
