@@ -53,10 +53,11 @@ def _solids_forces(s: dict, win, meta: dict) -> dict | None:
     """Time-averaged vertical forces on the solids (N, upward positive) over the window.
 
     A bed in a steady state is held by the gas (drag and pressure gradient: the pressure drop
-    times the area), the walls (bounces off the distributor and the side walls) and the solid
-    stress (the packing correction's velocity change, which takes momentum where contacts
-    stop parcels): ``weight = gas + wall + stress``. The model's contacts should move no net
-    momentum; ``stress`` shows how far they do."""
+    times the area), the walls (bounces off the distributor and the side walls, and the
+    packing stops' reactions handed on to them) and the solid stress (the packing
+    correction's velocity changes with their reactions): ``weight = gas + wall + stress``.
+    Contacts are internal forces, so ``stress`` is round-off unless a periodic grid line of
+    stopped solids cannot take its own reaction."""
     if "solids_wall_force_N" not in s or not np.isfinite(s["solids_wall_force_N"][win]).all():
         return None
     g = float(meta.get("gravity_m_s2", 9.80665))

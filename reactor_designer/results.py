@@ -10,8 +10,9 @@ run goes on (``h5py.File(path, "r", libver="latest", swmr=True)``; :func:`open_r
 * ``/series/<column>`` (N,): one row per sample (every ``sample_interval_s``, exactly);
   columns in :data:`SERIES`; ledger columns (``gas_in_kg``, ...) are sums over the steps
   since the previous row; ``solids_wall_force_N`` and ``solids_stress_force_N`` are the mean
-  vertical force (upward positive) of the walls' bounces and of the solid stress (the
-  packing correction) on the solids since the previous row; ``/series/axial_solids_fraction``
+  vertical force (upward positive) of the walls (bounces, and the packing stops' reactions
+  handed on to them) and of the solid stress (the packing correction) on the solids since
+  the previous row; ``/series/axial_solids_fraction``
   (N, nz).
 * ``/fields/mean/{eps_s, u_g, u_s}``: time averages over the samples inside the averaging
   window (solids fraction; gas velocity at cell centres, (nx, ny, nz, 3); solids velocity,
@@ -346,10 +347,12 @@ class ResultsWriter:
         return st
 
     def _load_state(self, st: dict):
-        self.counters = {k: float(st.get(f"writer/counters/{k}", 0.0) if k in _LEDGER_ADDED
-                                  else st[f"writer/counters/{k}"]) for k in _LEDGER}
-        self.at_last_row = {k: float(st.get(f"writer/at_last_row/{k}", 0.0) if k in _LEDGER_ADDED
-                                     else st[f"writer/at_last_row/{k}"]) for k in _LEDGER}
+        def counters(group):
+            # a counter added since the checkpoint was written starts from zero
+            return {k: float(st.get(f"writer/{group}/{k}", 0.0) if k in _LEDGER_ADDED else st[f"writer/{group}/{k}"])
+                    for k in _LEDGER}
+        self.counters = counters("counters")
+        self.at_last_row = counters("at_last_row")
         self.rows = int(st["writer/rows"])
         self.snaps = int(st["writer/snaps"])
         self.parcel_rows = int(st["writer/parcel_rows"])

@@ -206,7 +206,7 @@ def _simulate(out, plant_name, scene, model, run_meta, window_start, rule, resum
             "effects": list(scene.physics.effects), "end_time_s": end, "averaging_rule": rule,
             "solids_density_kg_m3": rho_p, "sample_interval_s": sample_iv, "output_interval_s": out_iv,
             "gravity_m_s2": abs(float(scene.physics.gravity[2])),
-            "gas_density_kg_m3": scene.gas.pressure_Pa / (scene.gas.specific_gas_constant * scene.gas.temperature_K)}
+            "gas_density_kg_m3": scene.gas.density_kg_m3}
     res_path = out / RESULTS_NAME
     writer = ResultsWriter(res_path, model, meta, sample_iv, window_start, resume_state=resume_arrays)
     sim = Simulation(model, end)

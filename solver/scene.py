@@ -324,6 +324,11 @@ class GasProperties:
     def specific_gas_constant(self) -> float:
         return 8.314462618 / self.molar_mass_kg_mol
 
+    @property
+    def density_kg_m3(self) -> float:
+        """Ideal-gas density at the scene's pressure and temperature."""
+        return self.pressure_Pa / (self.specific_gas_constant * self.temperature_K)
+
 
 @dataclass(frozen=True)
 class DragSpec:

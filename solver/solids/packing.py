@@ -54,7 +54,6 @@ class ImplicitPacking:
         self.eps_cp = float(prm.eps_cp)
         self.eps_reg = float(prm.eps_reg)
         self.rho_p = float(scene.materials[0].density_kg_m3) if scene.materials else 1000.0
-        self.buoyancy = 1.0 - scene.gas.pressure_Pa / (scene.gas.specific_gas_constant * scene.gas.temperature_K) / self.rho_p
         self.max_coupling = float(max_coupling)
         self.system = FaceSystem(gas, max_iterations=200, preconditioner="mg")
         fshape = [tuple(gas.shape[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
