@@ -193,8 +193,9 @@ def test_bubbling_bed_holds_its_weight():
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="known: on this 750-cell box the step-wise 99.9th percentile of the "
-                   "end-of-step solids fraction exceeds 0.62 in about 1 % of the steps (peak 0.65, median "
-                   "0.599; 4-8 % before the packing stops' reaction); see the parcels/MP-PIC issue note")
+                   "end-of-step solids fraction exceeds 0.62 in 0.1-4.9 % of the steps (seeds 0-2; peaks "
+                   "0.622-0.632; 1.0-1.5 % and 0.68-0.69 before the dispersal's guard); see the README's "
+                   "solid-stress step and the parcels/MP-PIC issue note")
 def test_bubbling_bed_stays_below_close_pack():
     """After the first 0.2 s the 99.9th percentile of cell solids fraction (of the parcels at
     the end of each step) stays below close pack + 0.02."""

@@ -17,7 +17,8 @@ Per parcel, each step, after the gas step:
      (a bounce keeps at most the correction restitution of the approach relative to the
      cell's mean solids velocity) and relieves overpacked cells by displacement
      (``_correct``), and the parcels of an overpacked cell move apart about their
-     centroid (a cluster smaller than a cell, which the grid cannot see). A bed that lands
+     centroid (a cluster smaller than a cell, which the grid cannot see), into neighbours
+     that have room. A bed that lands
      as a block stops at close pack and a packed bed stays put (0.1 mm/s). Contacts are
      internal forces, so each stop's reaction goes to the solids the parcel ran into
      (``_pass_recoil``): the cell ahead takes it in proportion to its solids that were not
@@ -28,7 +29,8 @@ Per parcel, each step, after the gas step:
      momentum changes only at walls (``stress_impulse`` stays at round-off); without the
      reaction a pseudo-2-D bubbling bed read 1-2.5 % above its weight (the stops' net
      downward push, carried by the gas). In a bubbling box the 99.9th-percentile cell stays
-     within 0.02 of close pack in 99 % of the steps and peaks at 0.65 (93-96 % and
+     within 0.02 of close pack in 95-99.9 % of the steps and peaks at 0.62-0.63 (about
+     99 % and 0.65-0.68 before the dispersal kept to neighbours with room, 93-96 % and
      0.65-0.70 before the reaction);
    * ``snider``: Snider 2001, eqs. 39-41, as MFiX-PIC reads them: per direction the
      stress-driven change ``du = -dt dtau/dx / (rho_p eps_s (1 + dt D))`` is applied only
@@ -69,6 +71,7 @@ RELIEF_MARGIN = 0.005      # relief and dispersal only this far above close pack
 RELIEF_CELLS = 0.5         # the relief moves a parcel at most this many cells per step
 DISPERSAL_RATE = 15.0      # expansion about the cell's centroid per unit relative excess
 DISPERSAL_MAX = 1.5        # at most this expansion factor per step
+DISPERSAL_ROOM = 0.05      # it moves no parcel into a neighbour less than this below close pack
 
 
 @ti.data_oriented
@@ -318,7 +321,8 @@ class MPPIC:
         steps, as a displacement without velocity; and the parcels of an overpacked cell
         move apart about the cell's solids centroid by a factor growing with the excess
         (``DISPERSAL_RATE``, at most ``DISPERSAL_MAX``), which spreads a cluster smaller than
-        the cell that the grid's correction cannot resolve. Each stop's reaction is owed to
+        the cell that the grid's correction cannot resolve, into a neighbour only where it
+        has room (``_spread_where_room``). Each stop's reaction is owed to
         the cell ahead (``_owe``) and handed out by ``_pass_recoil``; the solids mass of each
         cell after the correction is summed for it."""
         pc = self.pc
@@ -329,6 +333,9 @@ class MPPIC:
         relief_speed = ti.cast(RELIEF_CELLS * hmin / dt, f32)
         relief_margin = ti.cast(RELIEF_MARGIN, f32)
         zero = ti.cast(0.0, f32)
+        # its sums into cells (stops, masses) feed the next kernels, and f64 atomics add in
+        # varying order: on one thread wherever the deposits are, so that a run repeats there
+        ti.loop_config(serialize=self.ip.serial_scatter)
         for p in range(n):
             if pc.cell[p] >= 0:
                 x = pc.x[p]
@@ -373,7 +380,7 @@ class MPPIC:
                 if es_o > self.eps_cp + RELIEF_MARGIN and ip.pred_vol[own] > 0.0:
                     lam = ti.min(DISPERSAL_RATE * (es_o - self.eps_cp - RELIEF_MARGIN) / self.eps_cp, DISPERSAL_MAX)
                     cen = ip.pred_vol_x[own] / ip.pred_vol[own]
-                    dx += lam * (x - cen)
+                    dx += self._spread_where_room(x, dx, lam * (x - cen), own)
                 # at most one face crossed per axis (the wall and outlet logic's premise)
                 for a in ti.static(range(3)):
                     dx[a] = ti.min(ti.max(dx[a], -0.9 * self.g.h[a]), 0.9 * self.g.h[a])
@@ -400,6 +407,53 @@ class MPPIC:
                         pc.cell[p] = pc.cell_of(xw)
             if pc.cell[p] >= 0:
                 self.cell_mass[ip.own_cell(pc.x[p])] += self._mass(p)
+
+    @ti.func
+    def _spread_where_room(self, x, dx, spread, own):
+        """The dispersal's displacement ``spread`` of a parcel at x (moved by dx so far) of
+        cell ``own``: where it would carry the parcel across a face, an edge or a corner into
+        a gas cell within ``DISPERSAL_ROOM`` of close pack, the parcel stops just inside its
+        own cell on the axes of that crossing. Spreading an overpacked cell must not overpack
+        its neighbours: unguarded, what an overpacked cell threw into a nearly packed
+        neighbour overpacked that one in about 1 % of the steps of a bubbling box. (Stopping
+        all spread toward such a neighbour is worse: the cell is then hardly relieved.)"""
+        g = self.g
+        s = ti.Vector([0, 0, 0])
+        lo = ti.Vector([0.0, 0.0, 0.0])
+        for a in ti.static(range(3)):
+            lo[a] = g.origin[a] + ti.cast(own[a], f64) * g.h[a]
+            tgt = x[a] + dx[a] + spread[a]
+            if tgt >= lo[a] + g.h[a]:
+                s[a] = 1
+            elif tgt < lo[a]:
+                s[a] = -1
+        stay = ti.Vector([0, 0, 0])
+        for m in ti.static(range(1, 8)):
+            # the face (one axis), edge (two) or corner (three) neighbour of crossing m
+            off = ti.Vector([0, 0, 0])
+            crossed = 1
+            for a in ti.static(range(3)):
+                if ti.static(m & (1 << a)):
+                    off[a] = s[a]
+                    if s[a] == 0:
+                        crossed = 0
+            if crossed == 1:
+                Nw, inside = g.wrap_cell(own + off)
+                if inside and g.fluid[Nw] == 1 and self.ip.eps_s[Nw] > self.eps_cp - DISPERSAL_ROOM:
+                    for a in ti.static(range(3)):
+                        if ti.static(m & (1 << a)):
+                            stay[a] = 1
+        out = spread
+        for a in ti.static(range(3)):
+            if stay[a] == 1:
+                # just inside the face (no spread at all if dx alone has crossed it)
+                edge = lo[a] + (0.999 if s[a] == 1 else 0.001) * g.h[a]
+                keep = edge - (x[a] + dx[a])
+                if s[a] == 1:
+                    out[a] = ti.max(ti.min(out[a], keep), 0.0)
+                else:
+                    out[a] = ti.min(ti.max(out[a], keep), 0.0)
+        return out
 
     @ti.func
     def _owe(self, own, a: ti.template(), k: ti.template(), j, m_p):
@@ -429,6 +483,7 @@ class MPPIC:
         g = self.g
         n_a = ti.static(g.shape[a])
         other = ti.static([b for b in range(3) if b != a])
+        ti.loop_config(serialize=g.serial)
         for i, j in ti.ndrange(g.shape[other[0]], g.shape[other[1]]):
             R = 0.0
             S = 0.0
