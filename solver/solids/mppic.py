@@ -30,8 +30,8 @@ Per parcel, each step, after the gas step:
      reaction a pseudo-2-D bubbling bed read 1-2.5 % above its weight (the stops' net
      downward push, carried by the gas). In a bubbling box the 99.9th-percentile cell stays
      within 0.02 of close pack in 95-99.9 % of the steps and peaks at 0.62-0.63 (about
-     99 % and 0.65-0.68 before the dispersal kept to neighbours with room, 93-96 % and
-     0.65-0.70 before the reaction);
+     98.5-99 % and 0.68-0.69 before the dispersal kept to neighbours with room, 93-96 %
+     and 0.65-0.70 before the reaction);
    * ``snider``: Snider 2001, eqs. 39-41, as MFiX-PIC reads them: per direction the
      stress-driven change ``du = -dt dtau/dx / (rho_p eps_s (1 + dt D))`` is applied only
      toward lower stress and limited to ``(1 + e)`` times the parcel's slip against the
