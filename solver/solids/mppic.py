@@ -21,7 +21,7 @@ Per parcel, each step, after the gas step:
      that have room. A bed that lands
      as a block stops at close pack and a packed bed stays put (0.1 mm/s). Contacts are
      internal forces, so each stop's reaction goes to the solids the parcel ran into
-     (``_pass_recoil``): the cell ahead takes it in proportion to its solids that were not
+     (``solver.solids.recoil``): the cell ahead takes it in proportion to its solids that were not
      themselves stopped moving on that way (and at most what its mass takes at the stopped
      parcels' speed), the rest passes on along the grid line, and what reaches a wall goes
      to the wall; so a packed column hands its weight to the distributor within the step,
@@ -61,6 +61,7 @@ from .. import drag
 from ..grid import INTERIOR, OUTLET
 from ..phase_timer import phase
 from .packing import ImplicitPacking
+from .recoil import StopReaction
 
 f32, f64 = ti.f32, ti.f64
 
@@ -114,15 +115,8 @@ class MPPIC:
         # with drag, the pressure-gradient force and gravity, the solids' momentum balance
         self.wall_impulse = ti.Vector.field(3, f64, shape=())
         self.stress_impulse = ti.Vector.field(3, f64, shape=())
-        if self.implicit:
-            # per axis and direction of the stopped motion (0: +, 1: -): the stops' reaction
-            # (N s) and the mass stopped (kg) against each cell, the mass stopped in each cell;
-            # what each cell takes of the reaction; its solids mass
-            self.recoil = [ti.Vector.field(3, f64, shape=gas.shape) for _ in range(2)]
-            self.incoming = [ti.Vector.field(3, f64, shape=gas.shape) for _ in range(2)]
-            self.stopped = [ti.Vector.field(3, f64, shape=gas.shape) for _ in range(2)]
-            self.taken = ti.Vector.field(3, f64, shape=gas.shape)
-            self.cell_mass = ti.field(f64, shape=gas.shape)
+        # the reaction of the packing correction's stops (``solver.solids.recoil``)
+        self.reaction = StopReaction(gas, interphase, self.wall_impulse, self.stress_impulse) if self.implicit else None
         self.phase_timer = None      # set by the Model for a timed step (solver.phase_timer)
 
     # ------------------------------------------------------------------ grid-side
@@ -323,7 +317,7 @@ class MPPIC:
         (``DISPERSAL_RATE``, at most ``DISPERSAL_MAX``), which spreads a cluster smaller than
         the cell that the grid's correction cannot resolve, into a neighbour only where it
         has room (``_spread_where_room``). Each stop's reaction is owed to
-        the cell ahead (``_owe``) and handed out by ``_pass_recoil``; the solids mass of each
+        the cell ahead (``StopReaction.owe``) and handed out by ``StopReaction.hand_out``; the solids mass of each
         cell after the correction is summed for it."""
         pc = self.pc
         ip = self.ip
@@ -392,9 +386,9 @@ class MPPIC:
                             if vn[a] != v[a]:
                                 j = m_p * ti.cast(vn[a] - v[a], f64)
                                 if v[a] > 0.0:
-                                    self._owe(own, a, 0, j, m_p)
+                                    self.reaction.owe(own, a, 0, j, m_p)
                                 else:
-                                    self._owe(own, a, 1, j, m_p)
+                                    self.reaction.owe(own, a, 1, j, m_p)
                         if (vw - vn).norm() > 0.0:
                             self.wall_impulse[None] += m_p * ti.cast(vw - vn, f64)
                     if left == 1:
@@ -406,7 +400,7 @@ class MPPIC:
                         pc.v[p] = ti.cast(vw, f32)
                         pc.cell[p] = pc.cell_of(xw)
             if pc.cell[p] >= 0:
-                self.cell_mass[ip.own_cell(pc.x[p])] += self._mass(p)
+                self.reaction.add_mass(ip.own_cell(pc.x[p]), self._mass(p))
 
     @ti.func
     def _spread_where_room(self, x, dx, spread, own):
@@ -455,109 +449,6 @@ class MPPIC:
                     out[a] = ti.min(ti.max(out[a], keep), 0.0)
         return out
 
-    @ti.func
-    def _owe(self, own, a: ti.template(), k: ti.template(), j, m_p):
-        """A parcel of cell ``own`` moving along axis a (k = 0: up the axis, 1: down) was given
-        momentum j (N s) by a stop: the reaction -j is owed to the cell ahead (a wall ahead
-        takes it at once)."""
-        self.stress_impulse[None][a] += j
-        self.stopped[k][own][a] += m_p
-        ea = ti.Vector([0, 0, 0])
-        ea[a] = 1 if ti.static(k == 0) else -1
-        Nw, inside = self.g.wrap_cell(own + ea)
-        if inside and self.g.fluid[Nw] == 1:
-            self.recoil[k][Nw][a] -= j
-            self.incoming[k][Nw][a] += m_p
-        else:
-            self.wall_impulse[None][a] += j
-            self.stress_impulse[None][a] -= j
-
-    @ti.kernel
-    def _pass_recoil(self, a: ti.template(), k: ti.template()):
-        """Along each grid line of axis a, in the direction of the stopped motion: a cell takes
-        the reaction that reaches it in proportion to its solids that were not themselves
-        stopped moving on that way, and at most what its mass can take at the stopped
-        parcels' speed; the rest passes to the next cell, and at a wall to the wall (a packed
-        column hands its weight down to the distributor within the step). A periodic line is
-        walked twice, and what is still owed then is shared by the line's solids by mass."""
-        g = self.g
-        n_a = ti.static(g.shape[a])
-        other = ti.static([b for b in range(3) if b != a])
-        ti.loop_config(serialize=g.serial)
-        for i, j in ti.ndrange(g.shape[other[0]], g.shape[other[1]]):
-            R = 0.0
-            S = 0.0
-            laps = 2 if ti.static(g.periodic[a]) else 1
-            for step in range(laps * n_a):
-                q = step % n_a
-                if ti.static(k == 1):
-                    q = n_a - 1 - q
-                I = self._line_cell(a, i, j, q)
-                if g.fluid[I] == 0:
-                    self.wall_impulse[None][a] -= R
-                    self.stress_impulse[None][a] += R
-                    R = 0.0
-                    S = 0.0
-                if step < n_a:
-                    R += self.recoil[k][I][a]
-                    S += self.incoming[k][I][a]
-                if R != 0.0 and g.fluid[I] == 1:
-                    M = self.cell_mass[I]
-                    take = 0.0
-                    if M > 0.0:
-                        # the share of this cell's solids stopped moving on that way themselves
-                        blocked = ti.min(self.stopped[k][I][a] / M, 1.0)
-                        take = (1.0 - blocked) * ti.min(1.0, M / ti.max(S, 1e-300))
-                    self.taken[I][a] += take * R
-                    self.stress_impulse[None][a] += take * R
-                    R *= 1.0 - take
-                    S *= 1.0 - take
-                    nxt = I
-                    nxt[a] += 1 if ti.static(k == 0) else -1
-                    _, nb_in = g.wrap_cell(nxt)
-                    if not nb_in:
-                        self.wall_impulse[None][a] -= R
-                        self.stress_impulse[None][a] += R
-                        R = 0.0
-                        S = 0.0
-            if ti.static(g.periodic[a]):
-                if R != 0.0:
-                    # solids heavier than the rest of their line ran into it: the line shares
-                    # what is left by mass (an inelastic collision of the whole line)
-                    Ml = 0.0
-                    for q in range(n_a):
-                        Ml += self.cell_mass[self._line_cell(a, i, j, q)]
-                    if Ml > 0.0:
-                        for q in range(n_a):
-                            I = self._line_cell(a, i, j, q)
-                            share = R * self.cell_mass[I] / Ml
-                            self.taken[I][a] += share
-                            self.stress_impulse[None][a] += share
-
-    @ti.func
-    def _line_cell(self, a: ti.template(), i, j, q):
-        """Cell q of the grid line of axis a through (i, j) of the two other axes."""
-        other = ti.static([b for b in range(3) if b != a])
-        I = ti.Vector([0, 0, 0])
-        I[a] = q
-        I[other[0]] = i
-        I[other[1]] = j
-        return I
-
-    @ti.kernel
-    def _apply_recoil(self, n: ti.i32):
-        """Each parcel takes its cell's share, ``taken / cell mass``: the cell's solids gain
-        exactly ``taken``."""
-        pc = self.pc
-        ip = self.ip
-        for p in range(n):
-            if pc.cell[p] >= 0:
-                c = ip.own_cell(pc.x[p])
-                T = self.taken[c]
-                if T.norm() > 0.0 and self.cell_mass[c] > 0.0:
-                    dv = T / self.cell_mass[c]
-                    pc.v[p] += ti.cast(dv, f32)
-
     def take_impulses(self):
         """(wall, stress) momentum given to the solids since the last call, N s (3-vectors)."""
         w = self.wall_impulse.to_numpy().astype(float)
@@ -574,13 +465,9 @@ class MPPIC:
             self.ip.deposit_volume()
             self.packing.solve(dt)
         with phase(self.phase_timer, "packing_correct"):
-            for f in (*self.recoil, *self.incoming, *self.stopped, self.taken, self.cell_mass):
-                f.fill(0.0)
+            self.reaction.reset()
             self._correct(self.pc.n, dt)
-            for a in range(3):
-                for k in range(2):
-                    self._pass_recoil(a, k)
-            self._apply_recoil(self.pc.n)
+            self.reaction.hand_out(self.pc)
 
     @ti.kernel
     def prime_drag(self, n: ti.i32):

@@ -27,7 +27,7 @@ the rest of the bed: small dense islands in a nearly diagonal system, which take
 preconditioned CG 100-170 iterations on a bubbling 1e5-cell bed (``reactor-designer
 bench``, 1e6 parcels) where the pressure takes 27. A cap of 100 (where the parcels'
 clamped correction, below 0.9 cell per axis, can no longer follow) cut that to 20-26 and
-the step from 2.3 s to 1.0 s. Before the stops' reaction (``MPPIC._pass_recoil``) the
+the step from 2.3 s to 1.0 s. Before the stops' reaction (``solver.solids.recoil``) the
 pseudo-2-D bed's pressure drop read +3.5/+3.2 % over its weight with it, +1.8/+1.1/+3.4 %
 without (3 s runs; a cap of 1e3: +2.2 %): no clear effect, but not yet shown to be none,
 so the cap stays high until a replicate study says.

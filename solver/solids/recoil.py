@@ -1,0 +1,158 @@
+"""The reaction of the packing correction's stops (MP-PIC, implicit stress).
+
+When the packing correction (``MPPIC._correct``) stops a parcel, the contact that stopped it
+is an internal force: the momentum the parcel lost goes to the solids it ran into, not to
+the gas. Per axis and direction of the stopped motion:
+
+* ``owe``: the stopped parcel's momentum change ``j`` is owed, as ``-j``, to the cell ahead
+  (a wall ahead takes it at once);
+* ``pass_along``: walking each grid line in the direction of the stopped motion, a cell
+  takes what reaches it in proportion to its solids that were not themselves stopped moving
+  on that way, and at most what its mass takes at the stopped parcels' speed; the rest
+  passes to the next cell, and what reaches a wall goes to the wall (a packed column hands
+  its weight down to the distributor within the step);
+* ``apply``: each parcel takes its cell's share, ``taken / cell mass``.
+
+The solids' momentum then changes only at walls: ``stress_impulse`` stays at round-off.
+Without it a pseudo-2-D bubbling bed read 1-2.5 % above its weight (the stops' net downward
+push, carried by the gas).
+"""
+import taichi as ti
+
+f64 = ti.f64
+
+
+@ti.data_oriented
+class StopReaction:
+    def __init__(self, gas, interphase, wall_impulse, stress_impulse):
+        self.g = gas
+        self.ip = interphase
+        # the solids' momentum balance terms (N s, owned by the solids model)
+        self.wall_impulse = wall_impulse
+        self.stress_impulse = stress_impulse
+        # per axis and direction of the stopped motion (0: +, 1: -): the reaction (N s) and
+        # the mass stopped (kg) against each cell, the mass stopped in each cell; what each
+        # cell takes of the reaction; its solids mass after the correction
+        self.recoil = [ti.Vector.field(3, f64, shape=gas.shape) for _ in range(2)]
+        self.incoming = [ti.Vector.field(3, f64, shape=gas.shape) for _ in range(2)]
+        self.stopped = [ti.Vector.field(3, f64, shape=gas.shape) for _ in range(2)]
+        self.taken = ti.Vector.field(3, f64, shape=gas.shape)
+        self.cell_mass = ti.field(f64, shape=gas.shape)
+
+    def reset(self):
+        for f in (*self.recoil, *self.incoming, *self.stopped, self.taken, self.cell_mass):
+            f.fill(0.0)
+
+    @ti.func
+    def owe(self, own, a: ti.template(), k: ti.template(), j, m_p):
+        """A parcel of cell ``own`` moving along axis a (k = 0: up the axis, 1: down) was given
+        momentum j (N s) by a stop: the reaction -j is owed to the cell ahead (a wall ahead
+        takes it at once)."""
+        self.stress_impulse[None][a] += j
+        self.stopped[k][own][a] += m_p
+        ea = ti.Vector([0, 0, 0])
+        ea[a] = 1 if ti.static(k == 0) else -1
+        Nw, inside = self.g.wrap_cell(own + ea)
+        if inside and self.g.fluid[Nw] == 1:
+            self.recoil[k][Nw][a] -= j
+            self.incoming[k][Nw][a] += m_p
+        else:
+            self.wall_impulse[None][a] += j
+            self.stress_impulse[None][a] -= j
+
+    @ti.func
+    def add_mass(self, c, m_p):
+        """A parcel of mass m_p ends the correction in cell c."""
+        self.cell_mass[c] += m_p
+
+    @ti.kernel
+    def _pass_along(self, a: ti.template(), k: ti.template()):
+        """Along each grid line of axis a, in the direction of the stopped motion: a cell takes
+        the reaction that reaches it in proportion to its solids that were not themselves
+        stopped moving on that way, and at most what its mass can take at the stopped
+        parcels' speed; the rest passes to the next cell, and at a wall to the wall. A
+        periodic line is walked twice, and what is still owed then is shared by the line's
+        solids by mass."""
+        g = self.g
+        n_a = ti.static(g.shape[a])
+        other = ti.static([b for b in range(3) if b != a])
+        ti.loop_config(serialize=g.serial)
+        for i, j in ti.ndrange(g.shape[other[0]], g.shape[other[1]]):
+            R = 0.0
+            S = 0.0
+            laps = 2 if ti.static(g.periodic[a]) else 1
+            for step in range(laps * n_a):
+                q = step % n_a
+                if ti.static(k == 1):
+                    q = n_a - 1 - q
+                I = self._line_cell(a, i, j, q)
+                if g.fluid[I] == 0:
+                    self.wall_impulse[None][a] -= R
+                    self.stress_impulse[None][a] += R
+                    R = 0.0
+                    S = 0.0
+                if step < n_a:
+                    R += self.recoil[k][I][a]
+                    S += self.incoming[k][I][a]
+                if R != 0.0 and g.fluid[I] == 1:
+                    M = self.cell_mass[I]
+                    take = 0.0
+                    if M > 0.0:
+                        # the share of this cell's solids stopped moving on that way themselves
+                        blocked = ti.min(self.stopped[k][I][a] / M, 1.0)
+                        take = (1.0 - blocked) * ti.min(1.0, M / ti.max(S, 1e-300))
+                    self.taken[I][a] += take * R
+                    self.stress_impulse[None][a] += take * R
+                    R *= 1.0 - take
+                    S *= 1.0 - take
+                    nxt = I
+                    nxt[a] += 1 if ti.static(k == 0) else -1
+                    _, nb_in = g.wrap_cell(nxt)
+                    if not nb_in:
+                        self.wall_impulse[None][a] -= R
+                        self.stress_impulse[None][a] += R
+                        R = 0.0
+                        S = 0.0
+            if ti.static(g.periodic[a]):
+                if R != 0.0:
+                    # solids heavier than the rest of their line ran into it: the line shares
+                    # what is left by mass (an inelastic collision of the whole line)
+                    Ml = 0.0
+                    for q in range(n_a):
+                        Ml += self.cell_mass[self._line_cell(a, i, j, q)]
+                    if Ml > 0.0:
+                        for q in range(n_a):
+                            I = self._line_cell(a, i, j, q)
+                            share = R * self.cell_mass[I] / Ml
+                            self.taken[I][a] += share
+                            self.stress_impulse[None][a] += share
+
+    @ti.func
+    def _line_cell(self, a: ti.template(), i, j, q):
+        """Cell q of the grid line of axis a through (i, j) of the two other axes."""
+        other = ti.static([b for b in range(3) if b != a])
+        I = ti.Vector([0, 0, 0])
+        I[a] = q
+        I[other[0]] = i
+        I[other[1]] = j
+        return I
+
+    @ti.kernel
+    def _apply(self, pc: ti.template(), n: ti.i32):
+        """Each parcel takes its cell's share, ``taken / cell mass``: the cell's solids gain
+        exactly ``taken``."""
+        ip = self.ip
+        for p in range(n):
+            if pc.cell[p] >= 0:
+                c = ip.own_cell(pc.x[p])
+                T = self.taken[c]
+                if T.norm() > 0.0 and self.cell_mass[c] > 0.0:
+                    dv = T / self.cell_mass[c]
+                    pc.v[p] += ti.cast(dv, ti.f32)
+
+    def hand_out(self, parcels):
+        """Pass what was owed along the grid lines, then give each parcel its cell's share."""
+        for a in range(3):
+            for k in range(2):
+                self._pass_along(a, k)
+        self._apply(parcels, parcels.n)
