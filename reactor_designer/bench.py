@@ -80,7 +80,9 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
     per = []
     iters = []
     pack_iters = []
+    rounds = []
     packing = getattr(model.solids, "packing", None)
+    projection = getattr(model.solids, "projection", None)
     for _ in range(repeats):
         ps = 0
         t0 = time.perf_counter()
@@ -92,6 +94,8 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
             iters.append(r.pressure_iterations)
             if packing is not None:
                 pack_iters.append(packing.last_iterations)
+            if projection is not None:
+                rounds.append(projection.last_rounds)
         per.append((time.perf_counter() - t0) * 1e9 / ps)
     # the shares of the phases, in a pass of their own (the timer syncs around each phase)
     timer = PhaseTimer()
@@ -106,6 +110,7 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
             "warmup_s": warm_s, "ns_per_parcel_step": statistics.median(per), "ns_min": min(per),
             "ns_max": max(per), "pressure_iterations": statistics.mean(iters),
             "packing_iterations": statistics.mean(pack_iters) if pack_iters else 0.0,
+            "projection_rounds": statistics.mean(rounds) if rounds else 0.0,
             "pressure_tolerance": scene.numerics.pressure_tolerance,
             "ms_per_step": statistics.median(per) * model.parcels.n * 1e-6, "dt_s": dt,
             "phase_shares": timer.shares()}
@@ -132,11 +137,12 @@ def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20,
 def format_table(rows, header=True) -> str:
     cols = [("model", "{}"), ("parcels", "{:d}"), ("grid", "{}"), ("parcels_per_cell", "{:.1f}"),
             ("steps", "{:d}"), ("repeats", "{:d}"), ("pressure_iterations", "{:.1f}"),
-            ("packing_iterations", "{:.1f}"), ("pressure_tolerance", "{:.0e}"), ("ms_per_step", "{:.1f}"), ("ns_min", "{:.1f}"),
+            ("packing_iterations", "{:.1f}"), ("projection_rounds", "{:.2f}"), ("pressure_tolerance", "{:.0e}"), ("ms_per_step", "{:.1f}"), ("ns_min", "{:.1f}"),
             ("ns_max", "{:.1f}"), ("ns_per_parcel_step", "{:.1f}")]
     lines = []
     if header:
-        short = {"pressure_iterations": "p_iters", "packing_iterations": "pack_iters"}
+        short = {"pressure_iterations": "p_iters", "packing_iterations": "pack_iters",
+                 "projection_rounds": "proj_rounds"}
         lines.append("  ".join(f"{short.get(c, c):>12}" for c, _ in cols))
     for r in rows:
         lines.append("  ".join(f"{f.format(r[c]):>12}" for c, f in cols))

@@ -8,7 +8,8 @@ A step, in order (MP-PIC; architecture.md):
 3. solid stress on the grid, face data (gas velocity, pressure and stress gradients);
 4. parcels: semi-implicit drag, damping, move, walls, outlets; then the solid stress: the
    explicit bounded correction inside the push, or the implicit packing projection
-   (predicted positions deposited, packing equation solved, parcels corrected);
+   (predicted positions deposited, packing equation solved, parcels corrected, then what
+   they still overpack relieved on their positions, ``solver.solids.close_pack``);
 5. effects in their slots;
 6. ledgers and guards: gas mass, solids mass, NaN and overpacking checks; next dt.
 

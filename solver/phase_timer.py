@@ -10,7 +10,8 @@ Phases, in the order of a step (``solver.model``): ``deposit`` (parcels to the g
 ``gas_predictor`` (momentum with implicit drag), ``pressure_solve`` (pressure correction,
 velocity and density update), ``stress`` (solid stress and face data), ``parcel_push``
 (drag, damping, move, walls), ``packing_solve`` (predicted-state deposit and the implicit
-packing solve), ``packing_correct`` (the parcels' packing correction), ``effects``,
+packing solve), ``packing_correct`` (the parcels' packing correction), ``packing_project`` (the close-pack
+projection of what the correction left overpacked), ``effects``,
 ``sort`` (compaction and the counting sort), ``other`` (ledgers, dt).
 """
 import time
@@ -19,7 +20,7 @@ from contextlib import contextmanager, nullcontext
 import taichi as ti
 
 PHASES = ("deposit", "gas_predictor", "pressure_solve", "stress", "parcel_push", "packing_solve",
-          "packing_correct", "effects", "sort", "other")
+          "packing_correct", "packing_project", "effects", "sort", "other")
 
 _OFF = nullcontext()
 

@@ -33,7 +33,7 @@ def test_phase_timer_leaves_the_step_unchanged():
     np.testing.assert_array_equal(timed.parcels.x.to_numpy()[:n], plain.parcels.x.to_numpy()[:n])
     np.testing.assert_array_equal(timed.gas.p.to_numpy(), plain.gas.p.to_numpy())
     for name in ("deposit", "gas_predictor", "pressure_solve", "stress", "parcel_push", "packing_solve",
-                 "packing_correct"):
+                 "packing_correct", "packing_project"):
         assert timer.seconds[name] > 0.0, name
     assert timer.seconds["effects"] < 0.01 * timer.total_s
     assert set(timer.shares()) == set(PHASES)

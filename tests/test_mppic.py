@@ -167,17 +167,21 @@ def bubbling_scene(n_parcels=3000, closed=False):
 def test_bubbling_bed_holds_its_weight():
     """The gas carries the bubbling bed: time-averaged pressure drop equal to the bed's weight
     per area within 3 %, the bed expands, nothing is thrown out of the vessel, parcels and
-    mass are kept and the gas ledger closes every step."""
+    mass are kept and the gas ledger closes every step; and the bed stays below close pack:
+    after the first 0.2 s the 99.9th percentile of cell solids fraction (of the parcels at the
+    end of each step) stays below close pack + 0.02 at every step."""
     sc = bubbling_scene()
     m = Model(sc)
     m.initialize()
     n0, mass0 = m.parcels.n, m.parcels.mass_kg()
     weight = mass0 * G * (1 - 1.2 / 2500.0) / (0.05 * 0.05)
     h0 = m.bed_height_m()
-    dps, heights, worst = [], [], [0.0]
+    dps, heights, worst, packed = [], [], [0.0], []
 
     def watch(mm, r):
         worst[0] = max(worst[0], abs(r.gas_imbalance_kg) / r.gas_inflow_kg)
+        if mm.time_s > 0.2:
+            packed.append(mm.max_cell_solids_fraction(0.999))
         if mm.time_s > 0.4:
             dps.append(mm.pressure_drop_Pa())
             heights.append(mm.bed_height_m())
@@ -189,26 +193,7 @@ def test_bubbling_bed_holds_its_weight():
     assert m.parcels_out == 0 and m.parcels.n == n0            # 400 um glass at U/u_t = 0.15 stays in
     assert m.parcels.mass_kg() == mass0
     assert worst[0] < 1e-8                                     # per-step gas ledger at tolerance 1e-9
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="known: on this 750-cell box the step-wise 99.9th percentile of the "
-                   "end-of-step solids fraction exceeds 0.62 in 0.1-4.9 % of the steps (seeds 0-2; peaks "
-                   "0.622-0.632; 1.0-1.5 % and 0.68-0.69 before the dispersal's guard); see the README's "
-                   "solid-stress step and the parcels/MP-PIC issue note")
-def test_bubbling_bed_stays_below_close_pack():
-    """After the first 0.2 s the 99.9th percentile of cell solids fraction (of the parcels at
-    the end of each step) stays below close pack + 0.02."""
-    sc = bubbling_scene()
-    m = Model(sc)
-    m.initialize()
-    peaks = []
-
-    def watch(mm, r):
-        if mm.time_s > 0.2:
-            peaks.append(mm.max_cell_solids_fraction(0.999))
-    run(m, 1.2, on_step=watch)
-    assert max(peaks) < sc.physics.mppic.eps_cp + 0.02
+    assert max(packed) < sc.physics.mppic.eps_cp + 0.02        # below close pack at every step
 
 
 def test_closed_vessel_conserves_parcels_and_mass():

@@ -28,10 +28,13 @@ Per parcel, each step, after the gas step:
      and a rising bubble roof that is stopped pushes the solids above it up. The solids'
      momentum changes only at walls (``stress_impulse`` stays at round-off); without the
      reaction a pseudo-2-D bubbling bed read 1-2.5 % above its weight (the stops' net
-     downward push, carried by the gas). In a bubbling box the 99.9th-percentile cell stays
-     within 0.02 of close pack in 95-99.9 % of the steps and peaks at 0.62-0.63 (about
-     98.5-99 % and 0.68-0.69 before the dispersal kept to neighbours with room, 93-96 %
-     and 0.65-0.70 before the reaction);
+     downward push, carried by the gas). What the corrected parcels still overpack (a cell
+     among nearly packed neighbours, which the grid's linearised, cell-linear correction
+     cannot drain) is then relieved on the parcels' positions (``solver.solids.close_pack``:
+     rounds of descent on the deposit's excess, in about 4 % of a bubbling box's steps).
+     In that box the 99.9th-percentile cell now stays within 0.02 of close pack at every
+     step after 0.2 s (peaks 0.609-0.614, seeds 0-2); without the projection it exceeded
+     that in 0.1-4.9 % of the steps, peaking at 0.62-0.63;
    * ``snider``: Snider 2001, eqs. 39-41, as MFiX-PIC reads them: per direction the
      stress-driven change ``du = -dt dtau/dx / (rho_p eps_s (1 + dt D))`` is applied only
      toward lower stress and limited to ``(1 + e)`` times the parcel's slip against the
@@ -60,6 +63,7 @@ import taichi as ti
 from .. import drag
 from ..grid import INTERIOR, OUTLET
 from ..phase_timer import phase
+from .close_pack import ClosePackProjection
 from .packing import ImplicitPacking
 from .recoil import StopReaction
 
@@ -117,6 +121,8 @@ class MPPIC:
         self.stress_impulse = ti.Vector.field(3, f64, shape=())
         # the reaction of the packing correction's stops (``solver.solids.recoil``)
         self.reaction = StopReaction(gas, interphase, self.wall_impulse, self.stress_impulse) if self.implicit else None
+        # what the corrected parcels still overpack, relieved on the parcels (``solver.solids.close_pack``)
+        self.projection = ClosePackProjection(gas, parcels, interphase, self.eps_cp) if self.implicit else None
         self.phase_timer = None      # set by the Model for a timed step (solver.phase_timer)
 
     # ------------------------------------------------------------------ grid-side
@@ -468,6 +474,8 @@ class MPPIC:
             self.reaction.reset()
             self._correct(self.pc.n, dt)
             self.reaction.hand_out(self.pc)
+        with phase(self.phase_timer, "packing_project"):
+            self.projection.project()
 
     @ti.kernel
     def prime_drag(self, n: ti.i32):

@@ -1,0 +1,140 @@
+"""Close-pack projection of the parcels' positions (MP-PIC, implicit stress).
+
+The packing correction (``solver.solids.packing``, ``MPPIC._correct``) works from the grid:
+its velocity is linear across a cell and its solution is linearised, so the parcels it moves
+do not always realise the fraction it solved for. A cell that the corrected parcels still
+overpack (trilinear deposit, as every kernel and diagnostic reads it) most often sits among
+nearly packed neighbours that it cannot push into.
+
+This step closes that gap on the parcels themselves. While some gas cell is more than
+``TRIGGER`` above close pack ``a_cp`` (at most ``ROUNDS`` rounds), every parcel takes a
+gradient-descent step on the overpacking
+
+    F = 1/2 sum_cells e_i^2,      e_i = max(a_i - a_cp - TARGET, 0),
+
+with ``a_i`` the trilinear deposit of the parcels' volumes: the parcel moves by
+``-ALPHA`` times the gradient of the trilinearly interpolated excess at its position
+(in cells, at most ``MAX_MOVE`` cells per axis), the exact derivative of the deposit it
+makes (wall-folded corners included). Only parcels within one cell of an overpacked cell
+move; they move away from it, so cells below close pack take what they have room for and,
+if they overpack in turn, pass it on in the next round. Positions only: no velocity,
+momentum or mass changes; a parcel never crosses a wall, a solid cell or an outlet here (it
+stops just inside its cell on that axis).
+
+For one overpacked node among empty ones a round removes about ``1.6 ALPHA`` of its excess
+(parcels spread evenly over its stencil; ``sum_b prod_{c != b} w_c^2`` averages 1/3 against
+the weight's 1/8), so ``ALPHA`` = 0.4 takes about two thirds of it per round.
+"""
+import taichi as ti
+
+from ..grid import INTERIOR
+
+f32, f64 = ti.f32, ti.f64
+
+TRIGGER = 0.01       # a round runs while a cell is more than this above close pack
+TARGET = 0.005       # the excess counted is what lies more than this above close pack
+ROUNDS = 6           # at most this many rounds per step
+ALPHA = 0.4          # step of the descent (see the module docstring)
+MAX_MOVE = 0.25      # at most this many cells per axis per round
+
+
+@ti.data_oriented
+class ClosePackProjection:
+    def __init__(self, gas, parcels, interphase, eps_cp: float):
+        self.g = gas
+        self.pc = parcels
+        self.ip = interphase
+        self.eps_cp = float(eps_cp)
+        self.excess = ti.field(f64, shape=gas.shape)
+        self.peak = ti.field(f64, shape=())
+        self.last_rounds = 0
+        self.rounds = 0              # summed over steps (a diagnostic, read by the bench)
+        self.steps = 0
+
+    @ti.kernel
+    def _excess(self) -> ti.f64:
+        """The excess of each gas cell over close pack + TARGET; returns the largest fraction."""
+        g = self.g
+        ip = self.ip
+        self.peak[None] = 0.0
+        ti.loop_config(serialize=g.serial)
+        for I in ti.grouped(ti.ndrange(*self.excess.shape)):
+            e = 0.0
+            if g.fluid[I] == 1:
+                a = ip.eps_s[I]
+                e = ti.max(a - self.eps_cp - TARGET, 0.0)
+                ti.atomic_max(self.peak[None], a)
+            self.excess[I] = e
+        return self.peak[None]
+
+    @ti.kernel
+    def _descend(self, n: ti.i32):
+        g = self.g
+        pc = self.pc
+        ip = self.ip
+        for p in range(n):
+            if pc.cell[p] >= 0:
+                x = pc.x[p]
+                own = ip.own_cell(x)
+                fr = ti.Vector([0.0, 0.0, 0.0])
+                for b in ti.static(range(3)):
+                    s = (x[b] - g.origin[b]) / g.h[b] - 0.5
+                    fr[b] = s - ti.floor(s)
+                # gradient (per cell length) of the trilinear excess at x, as the deposit folds it
+                grad = ti.Vector([0.0, 0.0, 0.0])
+                for c in ti.static(range(8)):
+                    K, _ = ip.corner_cell(x, own, c)
+                    e = self.excess[K]
+                    if e > 0.0:
+                        wb = ti.Vector([0.0, 0.0, 0.0])
+                        for b in ti.static(range(3)):
+                            wb[b] = fr[b] if ti.static((c >> b) & 1) else 1.0 - fr[b]
+                        for b in ti.static(range(3)):
+                            sgn = 1.0 if ti.static((c >> b) & 1) else -1.0
+                            others = 1.0
+                            for q in ti.static(range(3)):
+                                if ti.static(q != b):
+                                    others *= wb[q]
+                            grad[b] += sgn * e * others
+                if grad.norm() > 0.0:
+                    xn = x
+                    for b in ti.static(range(3)):
+                        step = ti.min(ti.max(-ALPHA * grad[b], -MAX_MOVE), MAX_MOVE)
+                        xn[b] = x[b] + step * g.h[b]
+                        lo = g.origin[b] + ti.cast(own[b], f64) * g.h[b]
+                        k = 0
+                        if xn[b] >= lo + g.h[b]:
+                            k = 1
+                        elif xn[b] < lo:
+                            k = -1
+                        if k != 0:
+                            eb = ti.Vector([0, 0, 0])
+                            eb[b] = k
+                            F = own + eb if k == 1 else own
+                            Fw, _ = g.wrap_face(b, F)
+                            if g.face_kind[b][Fw] != INTERIOR or g.is_fluid(own + eb) == 0:
+                                # no crossing of a wall, a solid cell or an outlet here
+                                xn[b] = lo + (0.999 if k == 1 else 0.001) * g.h[b]
+                            elif ti.static(g.periodic[b]):
+                                L = g.h[b] * g.shape[b]
+                                if xn[b] < g.origin[b]:
+                                    xn[b] += L
+                                elif xn[b] >= g.origin[b] + L:
+                                    xn[b] -= L
+                    # an edge or corner crossing can still land in a solid cell: stay
+                    if g.is_fluid(ip.own_cell(xn)) == 1:
+                        pc.x[p] = xn
+                        pc.cell[p] = pc.cell_of(xn)
+
+    def project(self):
+        """Rounds of descent until no gas cell is more than TRIGGER above close pack (at most
+        ROUNDS); leaves the interphase's deposit at the parcels' final positions."""
+        rounds = 0
+        self.ip.deposit_volume()
+        while rounds < ROUNDS and self._excess() > self.eps_cp + TRIGGER:
+            self._descend(self.pc.n)
+            self.ip.deposit_volume()
+            rounds += 1
+        self.last_rounds = rounds
+        self.rounds += rounds
+        self.steps += 1
