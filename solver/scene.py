@@ -17,7 +17,7 @@ import math
 __all__ = [
     "Grid", "Cylinder", "Cone", "Box", "Vessel", "PatchLocation", "GasInlet", "GasOutlet",
     "SolidsInlet", "SolidsOutlet", "SolidsMaterial", "InitialBed", "GasProperties",
-    "DragSpec", "MPPICParams", "Physics", "Numerics", "Scene", "SceneError",
+    "DragSpec", "MPPICParams", "Physics", "Numerics", "Scene", "SceneError", "GasTables", "WallThermal",
 ]
 
 
@@ -300,12 +300,102 @@ class InitialBed:
 
 
 # --------------------------------------------------------------------------- physics
+@dataclass(frozen=True, eq=False)
+class GasTables:
+    """Gas thermodynamics and transport as temperature tables, for kernels to interpolate.
+
+    Built at scene set-up from Cantera's species data (``reactor_designer.properties
+    .gas_tables``); the solver never calls Cantera. ``temperature_K`` is a uniform grid;
+    per species (rows in ``species`` order) ``enthalpy_J_kg`` is the total (sensible +
+    formation, 298.15 K reference) enthalpy and ``heat_capacity_J_kgK`` its cp; viscosity
+    and conductivity are the mixture-averaged values of the scene's reference composition
+    (``mass_fractions`` of the gas), per temperature. SI throughout.
+    """
+
+    species: tuple[str, ...]
+    molar_mass_kg_mol: tuple[float, ...]
+    temperature_K: tuple[float, ...]
+    enthalpy_J_kg: tuple[tuple[float, ...], ...]
+    heat_capacity_J_kgK: tuple[tuple[float, ...], ...]
+    viscosity_Pa_s: tuple[float, ...]
+    conductivity_W_mK: tuple[float, ...]
+
+    def __post_init__(self):
+        ns, nt = len(self.species), len(self.temperature_K)
+        _require(ns >= 1 and len(self.molar_mass_kg_mol) == ns, "gas.tables.species", self.species,
+                 "needs one molar mass per species")
+        _require(nt >= 2, "gas.tables.temperature", nt, "needs at least 2 temperatures")
+        T = self.temperature_K
+        dT = (T[-1] - T[0]) / (nt - 1)
+        _require(dT > 0 and all(abs(T[i] - (T[0] + i * dT)) < 1e-6 * dT for i in range(nt)),
+                 "gas.tables.temperature", (T[0], T[-1]), "must be a uniform increasing grid")
+        for name in ("enthalpy_J_kg", "heat_capacity_J_kgK"):
+            rows = getattr(self, name)
+            _require(len(rows) == ns and all(len(r) == nt for r in rows), f"gas.tables.{name}",
+                     (len(rows),), f"needs {ns} rows of {nt} values")
+        _require(all(c > 0 for r in self.heat_capacity_J_kgK for c in r), "gas.tables.heat_capacity",
+                 min(min(r) for r in self.heat_capacity_J_kgK), "must be positive")
+        for name in ("viscosity_Pa_s", "conductivity_W_mK"):
+            v = getattr(self, name)
+            _require(len(v) == nt and all(x > 0 for x in v), f"gas.tables.{name}", len(v),
+                     f"needs {nt} positive values")
+
+    @property
+    def T_min(self) -> float:
+        return float(self.temperature_K[0])
+
+    @property
+    def T_max(self) -> float:
+        return float(self.temperature_K[-1])
+
+    def index(self, species: str) -> int:
+        if species not in self.species:
+            raise SceneError(f"gas species: {species!r} is not in the gas tables ({', '.join(self.species)})")
+        return self.species.index(species)
+
+    def vector(self, mass_fractions: Mapping[str, float]) -> tuple[float, ...]:
+        """Mass fractions as a vector in table order (normalised; unknown species refused)."""
+        y = [0.0] * len(self.species)
+        for k, v in mass_fractions.items():
+            y[self.index(k)] = float(v)
+        total = sum(y)
+        _require(total > 0 and all(v >= 0 for v in y), "gas mass fractions", dict(mass_fractions),
+                 "must be non-negative with a positive sum")
+        return tuple(v / total for v in y)
+
+
+@dataclass(frozen=True)
+class WallThermal:
+    """Thermal condition of the vessel walls (with ``heat_transfer``).
+
+    ``mode``: ``"adiabatic"`` (no heat through the walls), ``"temperature"`` (walls at
+    ``temperature_K``, gas-to-wall coefficient ``coefficient_W_m2K``) or ``"heat_flux"``
+    (``heat_flux_W_m2`` into the gas through every wall face, negative for a loss).
+    """
+
+    mode: Literal["adiabatic", "temperature", "heat_flux"] = "adiabatic"
+    temperature_K: float = 300.0
+    coefficient_W_m2K: float = 10.0
+    heat_flux_W_m2: float = 0.0
+
+    def __post_init__(self):
+        _require(self.mode in ("adiabatic", "temperature", "heat_flux"), "physics.wall_thermal.mode", self.mode,
+                 "must be adiabatic, temperature or heat_flux")
+        _require(self.temperature_K > 0, "physics.wall_thermal.temperature", self.temperature_K, "must be above 0 K")
+        _require(self.coefficient_W_m2K >= 0, "physics.wall_thermal.coefficient", self.coefficient_W_m2K,
+                 "must be non-negative")
+        _require(_finite(self.heat_flux_W_m2), "physics.wall_thermal.heat_flux", self.heat_flux_W_m2, "must be finite")
+
+
 @dataclass(frozen=True)
 class GasProperties:
     """Gas as an ideal gas of fixed molar mass (cold flow) with constant viscosity.
 
     ``temperature_K`` is the initial (and, without the heat effect, the fixed) temperature;
-    ``pressure_Pa`` the initial reference pressure where no outlet fixes it.
+    ``pressure_Pa`` the initial reference pressure where no outlet fixes it. ``tables``
+    (``GasTables``) are needed by the ``heat_transfer`` and ``species`` effects; with them
+    the gas's density follows its temperature and composition (the hydrodynamics keep
+    ``viscosity_Pa_s``).
     """
 
     molar_mass_kg_mol: float = 0.028965
@@ -313,6 +403,7 @@ class GasProperties:
     temperature_K: float = 293.15
     pressure_Pa: float = 101325.0
     mass_fractions: Mapping[str, float] = field(default_factory=lambda: {"N2": 0.767, "O2": 0.233})
+    tables: GasTables | None = None
 
     def __post_init__(self):
         _require(self.molar_mass_kg_mol > 0, "gas.molar_mass", self.molar_mass_kg_mol, "must be positive")
@@ -380,6 +471,7 @@ class Physics:
     effects: tuple[str, ...] = ()
     mppic: MPPICParams = field(default_factory=MPPICParams)
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.80665)
+    wall_thermal: WallThermal = field(default_factory=WallThermal)
 
     def __post_init__(self):
         _require(self.solids_model in SOLIDS_MODELS, "physics.solids_model", self.solids_model,
