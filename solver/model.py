@@ -10,7 +10,8 @@ A step, in order (MP-PIC; architecture.md):
    explicit bounded correction inside the push, or the implicit packing projection
    (predicted positions deposited, packing equation solved, parcels corrected, then what
    they still overpack relieved on their positions, ``solver.solids.close_pack``);
-5. effects in their slots;
+5. effects in their slots: gas scalars carried with the step's mass fluxes (enthalpy,
+   mass fractions), then exchanges and sources; the equation of state refreshed;
 6. ledgers and guards: gas mass, solids mass, NaN and overpacking checks; next dt.
 
 The model opens no file and keeps no clock beyond ``time_s``/``step_count``: the
@@ -75,6 +76,7 @@ class Model:
                                      mean_velocity_field=scene.physics.mppic.stress_treatment == "snider")
         self.solids = MPPIC(scene, self.gas, self.parcels, self.interphase)
         self.fields = {name: True for name in effects_mod.BASE_FIELDS}
+        self.gas_thermo = None          # solver.gas.thermo.GasThermo, made by the effects that need one
         self.effects = [cls(self) for cls in effect_classes]
         for e in self.effects:
             self.fields.update({name: True for name in e.provides})
@@ -115,8 +117,15 @@ class Model:
         """Seed the initial beds and set a hydrostatic gas that carries the bed's weight."""
         if self._seed is not None:
             s = self._seed
-            self.parcels.add(s["x"], s["v"], s["d"], s["rho"], s["w"])
+            scalars = {}
+            for e in self.effects:
+                if hasattr(e, "parcel_scalars"):
+                    scalars.update(e.parcel_scalars(self.scene, s))
+            self.parcels.add(s["x"], s["v"], s["d"], s["rho"], s["w"], scalars)
             self.parcels.compact_and_sort()
+        for e in self.effects:
+            if hasattr(e, "initialize"):
+                e.initialize(self)
         self.interphase.deposit()
         self.gas.eps_g_prev.copy_from(self.gas.eps_g)
         p_ref, z_ref = self._reference_pressure()
@@ -163,10 +172,16 @@ class Model:
         with phase(t, "parcel_push"):
             self.solids.push(dt)
         self.solids.correct(dt)
-        with phase(t, "effects"):
-            for e in self.effects:
-                if hasattr(e, "after_parcels"):
-                    e.after_parcels(self, dt)
+        if self.effects:
+            with phase(t, "effects"):
+                for e in self.effects:
+                    if hasattr(e, "transport_step"):
+                        e.transport_step(self, dt)
+                for e in self.effects:
+                    if hasattr(e, "after_parcels"):
+                        e.after_parcels(self, dt)
+                if self.gas_thermo is not None:
+                    self.gas_thermo.refresh_eos()
         out_kg = float(self.solids.removed_mass[None])
         out_n = int(self.solids.removed_count[None])
         self.solids_out_kg += out_kg
@@ -320,8 +335,8 @@ class Model:
         g.eps_g_prev.from_numpy(st["gas/eps_g_prev"])
         for a in range(3):
             g.u[a].from_numpy(st[f"gas/u{a}"])
-        self.parcels.from_numpy({k: st[f"parcels/{k}"] for k in ("x", "v", "d", "rho", "w", "drag_rate", "acc")
-                                 if f"parcels/{k}" in st})
+        keys = ("x", "v", "d", "rho", "w", "drag_rate", "acc", *(f"scalar_{k}" for k in self.parcels.scalars))
+        self.parcels.from_numpy({k: st[f"parcels/{k}"] for k in keys if f"parcels/{k}" in st})
         self.time_s = float(st["clock/time_s"])
         self.step_count = int(st["clock/step"])
         self.dt_s = float(st["clock/dt_s"])
@@ -330,6 +345,8 @@ class Model:
         self.initial_solids_kg = float(st["ledger/initial_solids_kg"])
         self._fraction_stale = True
         for e in self.effects:
+            if hasattr(e, "initialize"):
+                e.initialize(self)        # inlet values and set-up fields; the state overrides the rest
             if hasattr(e, "load_state"):
                 e.load_state({k.split("/", 2)[2]: v for k, v in st.items() if k.startswith(f"effects/{e.name}/")})
         self._initialized = True

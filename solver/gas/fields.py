@@ -76,7 +76,23 @@ class GasFields:
         self.n_patches = len(geometry.patches)
         self.patch_mass_flux = ti.field(f64, shape=npatch)
         self.patch_pressure = ti.field(f64, shape=npatch)
+        # p / rho per cell (R T / M) once an effect makes the gas non-isothermal or of
+        # varying composition (``enable_variable_eos``); None: rho = p / (R_s T0) everywhere
+        self.RT = None
+        self.variable_eos = False
         self.upload_geometry()
+
+    def enable_variable_eos(self):
+        """Allocate ``RT`` (p / rho, J/kg, per cell), filled with the scene's R_s T0.
+
+        Called by the effects that change temperature or composition, before any kernel is
+        compiled; the owners of T and Y refresh ``RT`` after each step. The next pressure
+        equation then expands or contracts the gas that heated or changed molar mass."""
+        if self.RT is None:
+            self.RT = ti.field(f64, shape=self.shape)
+            self.RT.fill(self.R_specific * self.T0)
+            self.variable_eos = True
+        return self.RT
 
     # ------------------------------------------------------------------ set-up
     def upload_geometry(self):
@@ -214,13 +230,23 @@ class GasFields:
                 m += self.eps_g[I] * self.rho[I]
         return m * self.cell_volume
 
+    @ti.func
+    def eos_density(self, I):
+        """Ideal-gas density of cell I at its current pressure: p / RT."""
+        r = 0.0
+        if ti.static(self.variable_eos):
+            r = self.p[I] / self.RT[I]
+        else:
+            r = self.p[I] / (self.R_specific * self.T0)
+        return r
+
     @ti.kernel
     def update_density_from_pressure(self):
-        """Ideal gas at the fixed temperature of a scene without heat: rho = p / (R_s T)."""
+        """Ideal gas: rho = p / (R_s T) (per cell once the gas has a temperature field)."""
         ti.loop_config(serialize=self.serial)
         for I in ti.grouped(ti.ndrange(*self.p.shape)):
             if self.fluid[I]:
-                self.rho[I] = self.p[I] / (self.R_specific * self.T0)
+                self.rho[I] = self.eos_density(I)
 
     def hydrostatic_profile(self, p_ref: float, z_ref: float, extra_weight_Pa_per_m=None) -> np.ndarray:
         """Discrete hydrostatic pressure at cell-centre heights (gravity along z only).

@@ -4,7 +4,9 @@ Continuity, discretised per gas cell c with the face mass fluxes m = A rho_f eps
 
     V (eps_c^{n+1} rho_c^{n+1} - eps_c^n rho_c^n) / dt + sum_faces m_out^{n+1} = 0
 
-With rho^{n+1} = rho^n + p'/(R_s T) (exact for an ideal gas at fixed T) and
+With rho^{n+1} = rho^n + p'/(R_s T) (exact for an ideal gas at fixed T; where an effect
+changes T or the molar mass, rho^{n+1} = p^n/RT^{n+1} + p'/RT^{n+1} and the accumulation
+term compares it with the transported rho^n, so heated gas is pushed out) and
 u^{n+1} = u* - d_coef grad p', this is the symmetric positive-definite system
 
     V eps_c p'_c / (R_s T dt) + sum_f C_f (p'_c - p'_nb) = -[V (eps_c - eps_c^n) rho_c / dt + sum_f m*_out]
@@ -92,9 +94,17 @@ class PressureSolver(FaceSystem):
         ti.loop_config(serialize=self.serial)
         for I in ti.grouped(ti.ndrange(*self.diag.shape)):
             if f.fluid[I]:
-                dg = c_comp * f.eps_g[I]
-                b = -V * (f.eps_g[I] - f.eps_g_prev[I]) * f.rho[I] / dt
-                disp += ti.abs(V * (f.eps_g[I] - f.eps_g_prev[I]) * f.rho[I] / dt)
+                dg = 0.0
+                b = 0.0
+                if ti.static(f.variable_eos):
+                    # density the cell's new temperature and composition give at the old
+                    # pressure: the gas that heated up leaves through the fluxes
+                    dg = V / (f.RT[I] * dt) * f.eps_g[I]
+                    b = -V * (f.eps_g[I] * f.eos_density(I) - f.eps_g_prev[I] * f.rho[I]) / dt
+                else:
+                    dg = c_comp * f.eps_g[I]
+                    b = -V * (f.eps_g[I] - f.eps_g_prev[I]) * f.rho[I] / dt
+                disp += ti.abs(b)
                 for a in ti.static(range(3)):
                     ea = ti.Vector([0, 0, 0])
                     ea[a] = 1

@@ -38,6 +38,14 @@ class GasSolver:
         self.phase_timer = None      # set by the Model for a timed step (solver.phase_timer)
         self.pressure = PressureSolver(fields, tolerance, max_iterations, preconditioner)
         self.last = GasStepLedger()
+        self.flux_record = None      # a FluxRecord once a transported scalar needs the fluxes
+
+    def enable_flux_record(self):
+        """The step's face mass fluxes and old cell masses, recorded for scalar transport."""
+        if self.flux_record is None:
+            from .scalar_transport import FluxRecord
+            self.flux_record = FluxRecord(self.f, self.pressure)
+        return self.flux_record
 
     @ti.kernel
     def _correct_velocity(self, a: ti.template()):
@@ -80,7 +88,8 @@ class GasSolver:
 
     @ti.kernel
     def _update_pressure_density(self) -> ti.f64:
-        """p += p', rho^{n+1} = rho^n + p'/(R_s T); returns the gas mass accumulation (kg)."""
+        """p += p', rho^{n+1} = rho^n + p'/(R_s T) (p^{n+1}/RT with a variable EOS); returns
+        the gas mass accumulation (kg)."""
         f = self.f
         x = ti.static(self.pressure.x)
         V = ti.static(f.cell_volume)
@@ -89,8 +98,12 @@ class GasSolver:
         for I in ti.grouped(ti.ndrange(*f.p.shape)):
             if f.fluid[I]:
                 rho_old = f.rho[I]
+                rho_new = 0.0
+                if ti.static(f.variable_eos):
+                    rho_new = (f.p[I] + x[I]) / f.RT[I]
+                else:
+                    rho_new = rho_old + x[I] / (f.R_specific * f.T0)
                 f.p[I] += x[I]
-                rho_new = rho_old + x[I] / (f.R_specific * f.T0)
                 f.rho[I] = rho_new
                 acc += V * (f.eps_g[I] * rho_new - f.eps_g_prev[I] * rho_old)
         return acc
@@ -110,6 +123,8 @@ class GasSolver:
                 io = self._boundary_flows(a)
                 inflow += float(io[0])
                 outflow += float(io[1])
+            if self.flux_record is not None:
+                self.flux_record.record()        # before rho is updated: the fluxes continuity used
             acc = self._update_pressure_density()
         self.last = GasStepLedger(inflow * dt, outflow * dt, acc, it, self.pressure.converged())
         return self.last

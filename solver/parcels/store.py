@@ -41,10 +41,26 @@ class ParcelStore:
         self._tmp_s32 = ti.field(f32, shape=cap)
         self._count = ti.field(ti.i32, shape=n_cells + 1)
         self._n_field = ti.field(ti.i32, shape=())
+        # per-parcel scalars that effects register (temperature, heat capacity, ...): f32,
+        # sorted, checkpointed and filled on injection like the base fields
+        self.scalars: dict[str, ti.Field] = {}
+        self._scalar_defaults: dict[str, float] = {}
+
+    def register_scalar(self, name: str, default: float = 0.0):
+        """An f32 per-parcel field owned by an effect; allocated once, on request."""
+        if name not in self.scalars:
+            self.scalars[name] = ti.field(f32, shape=self.capacity)
+            self._scalar_defaults[name] = float(default)
+            if self.n:
+                self.scalars[name].fill(float(default))
+        return self.scalars[name]
 
     # ------------------------------------------------------------------ host side
-    def add(self, x, v, d, rho, w):
-        """Append parcels from NumPy arrays (set-up and inflow; not per step)."""
+    def add(self, x, v, d, rho, w, scalars=None):
+        """Append parcels from NumPy arrays (set-up and inflow; not per step).
+
+        ``scalars``: values of registered per-parcel scalars (name -> array or number); a
+        registered scalar not given takes its default."""
         k = len(d)
         if self.n + k > self.capacity:
             raise RuntimeError(f"parcel capacity {self.capacity} exceeded (need {self.n + k}); "
@@ -61,6 +77,11 @@ class ParcelStore:
         full = self.acc.to_numpy()          # no history yet: the slots may hold a removed parcel's
         full[sl] = 0.0
         self.acc.from_numpy(full)
+        scalars = scalars or {}
+        for name, fld in self.scalars.items():
+            full = fld.to_numpy()
+            full[sl] = np.broadcast_to(np.asarray(scalars.get(name, self._scalar_defaults[name]), np.float32), (k,))
+            fld.from_numpy(full)
         self.n += k
         self.update_cells()
 
@@ -68,16 +89,17 @@ class ParcelStore:
         n = self.n
         return {"x": self.x.to_numpy()[:n], "v": self.v.to_numpy()[:n], "d": self.d.to_numpy()[:n],
                 "rho": self.rho.to_numpy()[:n], "w": self.w.to_numpy()[:n],
-                "drag_rate": self.drag_rate.to_numpy()[:n], "acc": self.acc.to_numpy()[:n]}
+                "drag_rate": self.drag_rate.to_numpy()[:n], "acc": self.acc.to_numpy()[:n]} | {
+                f"scalar_{k}": f.to_numpy()[:n] for k, f in self.scalars.items()}
 
     def from_numpy(self, data: dict):
         n = len(data["d"])
         if n > self.capacity:
             raise RuntimeError(f"checkpoint holds {n} parcels, capacity is {self.capacity}")
-        for name in ("x", "v", "d", "rho", "w", "drag_rate", "acc"):
+        for name in ("x", "v", "d", "rho", "w", "drag_rate", "acc", *(f"scalar_{k}" for k in self.scalars)):
             if name not in data:          # a checkpoint written before the field existed
                 continue
-            fld = getattr(self, name)
+            fld = self.scalars[name[7:]] if name.startswith("scalar_") else getattr(self, name)
             full = fld.to_numpy()
             full[:n] = data[name]
             fld.from_numpy(full)
@@ -85,7 +107,7 @@ class ParcelStore:
         self.update_cells()
 
     def memory_bytes(self) -> int:
-        return self.capacity * 112
+        return self.capacity * (112 + 4 * len(self.scalars))
 
     # ------------------------------------------------------------------ kernels
     @ti.func
@@ -165,7 +187,7 @@ class ParcelStore:
         self._gather_v64(self.x, m)
         self._gather_v32(self.v, m)
         self._gather_v32(self.acc, m)
-        for fld in (self.d, self.rho, self.w, self.drag_rate):
+        for fld in (self.d, self.rho, self.w, self.drag_rate, *self.scalars.values()):
             self._gather_s32(fld, m)
         self.n = m
         self._update_cells(m)
