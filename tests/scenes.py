@@ -17,3 +17,34 @@ def box_scene(size, shape, periodic=(False, False, False), gravity=(0.0, 0.0, -9
     return Scene(grid=grid, vessel=Vessel((Box((0.0, 0.0, 0.0), (lx, ly, lz)),)),
                  gas=gas or GasProperties(temperature_K=293.15), gas_inlets=inlets, outlets=outlets,
                  physics=kw.pop("physics", Physics(gravity=gravity)), numerics=kw.pop("numerics", Numerics()), **kw)
+
+
+def air():
+    from reactor_designer import properties
+    return properties.mole_to_mass({"N2": 0.79, "O2": 0.21})
+
+
+def thermal_gas(T_K, mass_fractions=None, pressure_Pa=101325.0):
+    """GasProperties with Cantera tables (for the heat_transfer and species effects)."""
+    from reactor_designer import properties
+    Y = mass_fractions or air()
+    return GasProperties(molar_mass_kg_mol=properties.molar_mass(Y), viscosity_Pa_s=properties.viscosity(Y, T_K),
+                         temperature_K=T_K, pressure_Pa=pressure_Pa, mass_fractions=Y,
+                         tables=properties.gas_tables(air(), pressure_Pa))
+
+
+def column_scene(nz, h, inlets, gas, materials=(), initial_beds=(), effects=("heat_transfer",),
+                 gravity=(0.0, 0.0, 0.0), numerics=None, width_cells=2):
+    """A vertical column of ``nz`` cubic cells of size ``h``, periodic across (no side walls),
+    with bottom inlets ``[(name, kg/s, T, mass fractions)]`` over the whole bottom and a top
+    pressure outlet at 1 atm."""
+    from solver.scene import Box, GasInlet, GasOutlet, Grid, PatchLocation, Physics, Scene, Vessel
+    w = width_cells * h
+    L = nz * h
+    grid = Grid(origin=(0.0, 0.0, 0.0), cell_size=(h, h, h), shape=(width_cells, width_cells, nz),
+                periodic=(True, True, False))
+    gin = tuple(GasInlet(n, PatchLocation(2, -1, (w / 2, w / 2, 0.0)), m, T, Y) for n, m, T, Y in inlets)
+    return Scene(grid=grid, vessel=Vessel((Box((0.0, 0.0, 0.0), (w, w, L)),)), gas=gas, gas_inlets=gin,
+                 outlets=(GasOutlet("top", PatchLocation(2, 1, (w / 2, w / 2, L)), 101325.0),),
+                 materials=materials, initial_beds=initial_beds,
+                 physics=Physics(effects=tuple(effects), gravity=gravity), numerics=numerics or Numerics())

@@ -24,9 +24,12 @@ def test_cold_scene_allocates_no_temperature_or_species_field():
     attrs = {a for o in owners for a, v in vars(o).items() if isinstance(v, (ti.Field, ti.MatrixField, list))}
     assert not any(k in a.lower() for a in attrs for k in ("temp", "species", "enthalpy", "_y_"))
     assert m.effects == []
+    # nor the gas tables, the variable equation of state or the scalar-transport fluxes
+    assert m.gas_thermo is None and m.gas.RT is None and not m.gas.variable_eos
+    assert m.gas_solver.flux_record is None and m.parcels.scalars == {}
 
 
-@pytest.mark.parametrize("name", ["heat_transfer", "species", "coke_combustion"])
+@pytest.mark.parametrize("name", ["coke_combustion", "drying", "gas_reactions"])
 def test_effect_not_yet_available_is_refused_before_allocation(name):
     with pytest.raises(SceneError, match=name):
         effects.check_effects((name,))

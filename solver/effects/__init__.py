@@ -6,8 +6,13 @@ Each effect is a small class registered here that declares
 * ``reads``: fields it needs from the model or from other effects (checked before anything
   is allocated: a scene whose effect reads a field nobody provides is refused),
 * ``provides``: the fields it allocates (gas temperature, species mass fractions, ...),
-* slot methods the model calls in step order when present: ``after_gas(model, dt)``,
-  ``after_parcels(model, dt)``, and ``ledger(model)`` for its balance terms.
+* slot methods the model calls when present: ``initialize(model)`` (before the first
+  step, after the parcels are seeded), then each step, after the parcels moved,
+  ``transport_step(model, dt)`` of every effect (gas scalars carried with the step's mass
+  fluxes), then ``after_parcels(model, dt)`` of every effect (exchange, sources), and
+  ``ledger(model)`` for its balance terms, ``state()``/``load_state(st)`` for checkpoints.
+  A gas property an effect changes reaches the next pressure equation through
+  ``solver.gas.thermo`` (the equation of state ``RT = R T / M(Y)``).
 
 ``build_effects(scene, base_fields)`` returns the effect instances for a scene, in the
 order listed; ``Model.fields`` records every field allocated, so a test can show that a
@@ -23,14 +28,12 @@ REGISTRY: dict[str, type] = {}
 
 #: effects the roadmap names, with the issue that brings each (for clear refusals)
 PLANNED = {
-    "heat_transfer": "heat, species and solids flow-through (issue 7)",
-    "species": "heat, species and solids flow-through (issue 7)",
     "coke_combustion": "the FCC regenerator (issue 8)",
     "drying": "the biomass gasifier (issue 9)",
     "pyrolysis": "the biomass gasifier (issue 9)",
     "char_gasification": "the biomass gasifier (issue 9)",
     "gas_reactions": "the biomass gasifier (issue 9)",
-    "wall_heat": "heat, species and solids flow-through (issue 7)",
+    "wall_heat": "wall heat loss (use physics.wall_thermal with heat_transfer)",
 }
 
 
@@ -73,3 +76,11 @@ def check_effects(effects, base_fields=BASE_FIELDS) -> list:
 
 def build_effects(model, effects):
     return [cls(model) for cls in check_effects(effects)]
+
+
+def _register_builtin():
+    # imported here so that registering needs no import order from callers
+    from . import heat_transfer, species  # noqa: F401
+
+
+_register_builtin()
