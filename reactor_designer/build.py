@@ -138,10 +138,44 @@ def _gas(plant):
     T = g.temperature or (plant.initial_bed.temperature if plant.initial_bed else None) or \
         (inlets[0].temperature if inlets else 293.15)
     P = g.pressure or (plant.outlets[0].pressure if plant.outlets else 101325.0)
+    tables = None
+    if {"heat_transfer", "species"} & set(plant.physics.effects):
+        species = properties.GAS_SPECIES
+        given = [Y] + [properties.mass_fractions_of(i) for i in inlets]
+        if any(y.get("AR", 0.0) > 0 for y in given):
+            species = species + ("AR",)
+        tables = properties.gas_tables(Y, P, species=species)
     return sc.GasProperties(
         molar_mass_kg_mol=g.molar_mass or properties.molar_mass(Y),
         viscosity_Pa_s=g.viscosity or properties.viscosity(Y, T, P),
-        temperature_K=T, pressure_Pa=P, mass_fractions=Y)
+        temperature_K=T, pressure_Pa=P, mass_fractions=Y, tables=tables)
+
+
+#: solids heat capacity when the plant gives neither a value nor a known chemical, J/(kg K)
+DEFAULT_HEAT_CAPACITY = 1100.0
+
+
+def _heat_capacity(plant, m) -> float:
+    if m.heat_capacity is not None:
+        return m.heat_capacity
+    if m.chemical:
+        T = plant.initial_bed.temperature if plant.initial_bed is not None else 293.15
+        try:
+            return properties.solid_heat_capacity(m.chemical, T)
+        except ValueError as exc:
+            disp = _display(plant.source) if plant.source is not None else "<plant>"
+            raise PlantError([Problem(disp, f"materials.{m.name}.chemical", str(exc))]) from None
+    return DEFAULT_HEAT_CAPACITY
+
+
+def _wall_thermal(plant):
+    sc = _scene()
+    w = plant.vessel.walls
+    if w.thermal == "fixed_temperature":
+        return sc.WallThermal("temperature", temperature_K=w.temperature, coefficient_W_m2K=w.heat_transfer_coefficient)
+    if w.thermal == "heat_flux":
+        return sc.WallThermal("heat_flux", heat_flux_W_m2=w.heat_flux)
+    return sc.WallThermal()
 
 
 def _scene_parts(plant):
@@ -171,7 +205,7 @@ def _scene_parts(plant):
         ds, fs = m.size.bins_by_mass()
         materials.append(sc.SolidsMaterial(
             name=m.name, density_kg_m3=m.density, diameters_m=ds, mass_fractions=fs, sphericity=m.sphericity,
-            heat_capacity_J_kgK=m.heat_capacity, restitution=m.restitution, friction=m.friction,
+            heat_capacity_J_kgK=_heat_capacity(plant, m), restitution=m.restitution, friction=m.friction,
             composition=dict(m.composition)))
     solids_inlets = []
     for s in plant.solids_inlets:
@@ -207,7 +241,7 @@ def _scene_parts(plant):
         mppic=sc.MPPICParams(P_s_Pa=mp.P_s, b_exponent=mp.b, eps_cp=mp.eps_cp, eps_reg=mp.eps_reg,
                              e_correction=mp.e_correction, e_wall=mp.e_wall, damping=mp.damping,
                              isotropy=mp.isotropy),
-        gravity=(0.0, 0.0, -ph.gravity))
+        gravity=(0.0, 0.0, -ph.gravity), wall_thermal=_wall_thermal(plant))
     n = plant.numerics
     w = n.parcel_weight
     if n.parcel_diameter is not None:

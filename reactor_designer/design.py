@@ -49,6 +49,18 @@ def _balance(in_kg, out_kg, change_kg, inventory_kg) -> dict:
     return {"in_kg": _f(in_kg), "out_kg": _f(out_kg), "change_kg": _f(change_kg), "relative_error": _f(rel)}
 
 
+def _energy_balance(s: dict, before: int, last: int) -> dict:
+    """Enthalpy flows over the window (W) and the balance's error relative to the throughput."""
+    span = float(s["time_s"][last] - s["time_s"][before])
+    e_in = float(s["energy_in_total_J"][last] - s["energy_in_total_J"][before])
+    e_out = float(s["energy_out_total_J"][last] - s["energy_out_total_J"][before])
+    change = float(s["energy_content_J"][last] - s["energy_content_J"][before])
+    through = max(abs(e_in), abs(e_out))
+    per = (lambda v: _f(v / span)) if span > 0 else (lambda v: None)  # noqa: E731
+    return {"in_W": per(e_in), "out_W": per(e_out), "accumulation_W": per(change),
+            "relative_error": _f((e_in - e_out - change) / through) if through > 0 else 0.0}
+
+
 def _solids_forces(s: dict, win, meta: dict) -> dict | None:
     """Time-averaged vertical forces on the solids (N, upward positive) over the window.
 
@@ -116,6 +128,16 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
         "gas": _balance(np.sum(s["gas_in_kg"][win]), np.sum(s["gas_out_kg"][win]),
                         np.sum(s["gas_accumulation_kg"][win]), np.mean(s["gas_mass_kg"][win])),
     }
+    if "energy_content_J" in s and np.isfinite(s["energy_content_J"][last]):
+        out["energy_balance"] = _energy_balance(s, before, last)
+        out["gas_temperature_K"] = _f(np.mean(s["gas_temperature_K"][win]))
+        out["solids_temperature_K"] = _f(np.mean(s["solids_temperature_K"][win]))
+    for el in ("C", "H", "O", "N"):
+        key = f"element_{el}_content_kg"
+        if key in s and np.isfinite(s[key][last]):
+            d_in = s[f"element_{el}_in_total_kg"][last] - s[f"element_{el}_in_total_kg"][before]
+            d_out = s[f"element_{el}_out_total_kg"][last] - s[f"element_{el}_out_total_kg"][before]
+            out["mass_balance"][el] = _balance(d_in, d_out, s[key][last] - s[key][before], s[key][before])
     out["solids_vertical_forces_N"] = _solids_forces(s, win, meta)
     unc = {q: batch_means_half_width(s[q][win]) for q in HEADLINE}
     unc["method"] = f"batch means ({N_BATCHES} batches), 95 % half-width of the time average"

@@ -15,7 +15,7 @@ from .units import Q_, UnitError, to_si
 
 __all__ = ["Quantity", "Num", "Name", "Length", "Coord", "PosLength", "Time", "PosTime", "Mass", "Velocity",
            "MassFlow", "NormalFlow", "Pressure", "Stress", "Density", "Temperature", "TempDiff",
-           "HeatCapacity", "Viscosity", "Stiffness", "Angle", "Acceleration", "HeatFlux", "MolarMass",
+           "HeatCapacity", "Viscosity", "Stiffness", "Angle", "Acceleration", "HeatFlux", "HeatTransferCoefficient", "MolarMass",
            "Fraction", "OpenFraction", "Restitution", "PositiveNumber", "NonNegNumber", "PositiveInt",
            "NonNegInt", "GAS_SPECIES", "SOLID_SPECIES", "check_fractions"]
 
@@ -119,6 +119,7 @@ Viscosity = Quantity("viscosity", positive=True)
 Stiffness = Quantity("stiffness", positive=True)
 Angle = Quantity("angle")
 HeatFlux = Quantity("heat_flux")
+HeatTransferCoefficient = Quantity("heat_transfer_coefficient", nonneg=True)
 MolarMass = Quantity("molar_mass", positive=True)
 
 Fraction = Num(0.0, 1.0)

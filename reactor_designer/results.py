@@ -12,7 +12,12 @@ run goes on (``h5py.File(path, "r", libver="latest", swmr=True)``; :func:`open_r
   since the previous row; ``solids_wall_force_N`` and ``solids_stress_force_N`` are the mean
   vertical force (upward positive) of the walls (bounces, and the packing stops' reactions
   handed on to them) and of the solid stress (the packing correction) on the solids since
-  the previous row; ``/series/axial_solids_fraction``
+  the previous row; with ``heat_transfer``, ``energy_in_total_J``/``energy_out_total_J``
+  (cumulative since the start: gas enthalpy through inlets and outlets, wall heat, parcels
+  that left), ``energy_content_J`` (gas + parcels) and the mass-weighted mean
+  ``gas_temperature_K``/``solids_temperature_K``; with ``species``, per element C, H, O, N
+  ``element_X_in_total_kg``/``element_X_out_total_kg`` (cumulative) and
+  ``element_X_content_kg`` (NaN without the effect); ``/series/axial_solids_fraction``
   (N, nz).
 * ``/fields/mean/{eps_s, u_g, u_s}``: time averages over the samples inside the averaging
   window (solids fraction; gas velocity at cell centres, (nx, ny, nz, 3); solids velocity,
@@ -41,13 +46,18 @@ SERIES = (
     "gas_mass_kg", "gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg",
     "pressure_iterations_mean", "pressure_iterations_max", "pressure_unconverged_steps", "steps",
     "max_gas_speed_m_s", "max_parcel_speed_m_s", "solids_wall_force_N", "solids_stress_force_N",
+    *(f"{k}" for k in (
+        "energy_in_total_J", "energy_out_total_J", "energy_content_J", "gas_temperature_K", "solids_temperature_K",
+        *(f"element_{e}_{q}" for e in ("C", "H", "O", "N") for q in ("in_total_kg", "out_total_kg", "content_kg")))),
 )
+#: columns of the heat and species effects: NaN in a run without them
+EFFECT_SERIES = SERIES[SERIES.index("energy_in_total_J"):]
 _LEDGER = ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "pressure_iterations",
            "pressure_iterations_max", "pressure_unconverged_steps", "steps", "parcel_steps",
            "solids_wall_impulse_Ns", "solids_stress_impulse_Ns")
 # series and ledger counters a file or checkpoint of an earlier version may lack (NaN rows,
 # counters from zero)
-_SERIES_ADDED = ("solids_wall_force_N", "solids_stress_force_N")
+_SERIES_ADDED = ("solids_wall_force_N", "solids_stress_force_N") + EFFECT_SERIES
 _LEDGER_ADDED = ("solids_wall_impulse_Ns", "solids_stress_impulse_Ns")
 _CHUNK = 1024
 
@@ -76,6 +86,24 @@ def _cell_centre_velocity(gas) -> np.ndarray:
     u = [gas.u[a].to_numpy() for a in range(3)]
     return np.stack([0.5 * (u[0][:-1] + u[0][1:]), 0.5 * (u[1][:, :-1] + u[1][:, 1:]),
                      0.5 * (u[2][:, :, :-1] + u[2][:, :, 1:])], axis=-1)
+
+
+def effect_columns(model) -> dict:
+    """The heat and species columns of a series row (NaN for an effect the run lacks)."""
+    row = dict.fromkeys(EFFECT_SERIES, math.nan)
+    for e in model.effects:
+        led = e.ledger(model)
+        if e.name == "heat_transfer":
+            row["energy_in_total_J"] = led["energy_in_J"]
+            row["energy_out_total_J"] = led["energy_out_J"]
+            row["energy_content_J"] = led["gas_enthalpy_J"] + led["solids_enthalpy_J"]
+            row["gas_temperature_K"] = led["gas_temperature_K"]
+            row["solids_temperature_K"] = led["solids_temperature_K"]
+        elif e.name == "species":
+            for el in ("C", "H", "O", "N"):
+                for q, key in (("in_total_kg", "in_kg"), ("out_total_kg", "out_kg"), ("content_kg", "content_kg")):
+                    row[f"element_{el}_{q}"] = led.get(f"element_{el}_{key}", 0.0)
+    return row
 
 
 class ResultsWriter:
@@ -258,6 +286,7 @@ class ResultsWriter:
         }
         for k in ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg"):
             row[k] = c[k] - last[k]
+        row.update(effect_columns(m))
         for k, key in (("solids_wall_force_N", "solids_wall_impulse_Ns"), ("solids_stress_force_N", "solids_stress_impulse_Ns")):
             row[k] = (c[key] - last[key]) / span if span > 0 else 0.0
         c["pressure_iterations_max"] = 0.0

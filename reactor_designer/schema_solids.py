@@ -186,12 +186,15 @@ class SpeciesProps(Base):
 
 class Material(Base):
     """A particulate material. ``composition``: mass fractions on the particle (coke C, H on a
-    catalyst; proximate analysis of a fuel, which must sum to 1)."""
+    catalyst; proximate analysis of a fuel, which must sum to 1). ``heat_capacity``: given,
+    or from ``thermo`` for a known ``chemical`` (alumina, silica, sand, quartz, glass, or a
+    name/CAS thermo resolves) at the initial bed temperature, else 1100 J/(kg K)."""
 
     name: Name
     density: Density
     size: SizeDistribution
-    heat_capacity: HeatCapacity = 1100.0
+    heat_capacity: Optional[HeatCapacity] = None
+    chemical: Optional[str] = None
     sphericity: Num(0.0, 1.0, lo_open=True) = 1.0
     restitution: Restitution = 0.9
     friction: NonNegNumber = 0.3

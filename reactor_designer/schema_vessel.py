@@ -14,7 +14,8 @@ from typing import Any, Literal, Optional
 from pydantic import Field, PrivateAttr, model_validator
 
 from .schema_base import Base as _Base
-from .quantities import Angle, Coord, HeatFlux, Length, Name, PosLength, PositiveInt, Temperature
+from .quantities import (Angle, Coord, HeatFlux, HeatTransferCoefficient, Length, Name, PosLength, PositiveInt,
+                         Temperature)
 
 __all__ = ["Location", "Section", "Internal", "Walls", "Vessel", "SIDES"]
 
@@ -178,13 +179,15 @@ class Internal(_Base):
 
 class Walls(_Base):
     """Wall conditions: ``velocity`` no_slip | free_slip; ``thermal`` adiabatic |
-    fixed_temperature (needs ``temperature``) | heat_flux (needs ``heat_flux``, W/m^2 into
-    the vessel)."""
+    fixed_temperature (needs ``temperature``; gas-to-wall ``heat_transfer_coefficient``,
+    default 10 W/(m^2 K), natural convection order) | heat_flux (needs ``heat_flux``, W/m^2
+    into the vessel). Thermal conditions act with the ``heat_transfer`` effect."""
 
     velocity: Literal["no_slip", "free_slip"] = "no_slip"
     thermal: Literal["adiabatic", "fixed_temperature", "heat_flux"] = "adiabatic"
     temperature: Optional[Temperature] = None
     heat_flux: Optional[HeatFlux] = None
+    heat_transfer_coefficient: HeatTransferCoefficient = 10.0
 
     @model_validator(mode="after")
     def _thermal(self):

@@ -71,6 +71,7 @@ KINDS: dict[str, Kind] = {k.name: k for k in [
     Kind("molar_mass", "kg/mol", "28.97 g/mol"),
     Kind("angle", "rad", "10 deg"),
     Kind("heat_flux", "W/m^2", "1 kW/m^2"),
+    Kind("heat_transfer_coefficient", "W/(m^2*K)", "10 W/(m^2*K)"),
     Kind("power", "W", "8.7 MW"),
 ]}
 
