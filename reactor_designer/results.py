@@ -46,9 +46,8 @@ SERIES = (
     "gas_mass_kg", "gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg",
     "pressure_iterations_mean", "pressure_iterations_max", "pressure_unconverged_steps", "steps",
     "max_gas_speed_m_s", "max_parcel_speed_m_s", "solids_wall_force_N", "solids_stress_force_N",
-    *(f"{k}" for k in (
-        "energy_in_total_J", "energy_out_total_J", "energy_content_J", "gas_temperature_K", "solids_temperature_K",
-        *(f"element_{e}_{q}" for e in ("C", "H", "O", "N") for q in ("in_total_kg", "out_total_kg", "content_kg")))),
+    "energy_in_total_J", "energy_out_total_J", "energy_content_J", "gas_temperature_K", "solids_temperature_K",
+    *(f"element_{e}_{q}" for e in ("C", "H", "O", "N") for q in ("in_total_kg", "out_total_kg", "content_kg")),
 )
 #: columns of the heat and species effects: NaN in a run without them
 EFFECT_SERIES = SERIES[SERIES.index("energy_in_total_J"):]

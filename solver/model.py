@@ -120,7 +120,7 @@ class Model:
             scalars = {}
             for e in self.effects:
                 if hasattr(e, "parcel_scalars"):
-                    scalars.update(e.parcel_scalars(self.scene, s))
+                    scalars.update(e.parcel_scalars(s))
             self.parcels.add(s["x"], s["v"], s["d"], s["rho"], s["w"], scalars)
             self.parcels.compact_and_sort()
         for e in self.effects:

@@ -1,4 +1,5 @@
 """The heat_transfer effect: Schumann's packed-bed solution, implicit exchange, walls, energy ledger."""
+import dataclasses
 import math
 
 import cantera as ct
@@ -147,7 +148,7 @@ def test_energy_and_element_ledgers_close_with_hot_and_cold_inlets_mixing():
                       materials=(SolidsMaterial("sand", 2600.0, (300e-6,), heat_capacity_J_kgK=800.0),),
                       initial_beds=(InitialBed("sand", 0.0, 0.05, 0.5, 300.0),),
                       numerics=Numerics(n_parcels=1500, dt_initial_s=2e-4, dt_max_s=1e-3))
-    scene = type(scene)(**{**scene.__dict__, "gas_inlets": (hot, cold)})
+    scene = dataclasses.replace(scene, gas_inlets=(hot, cold))
     m = Model(scene)
     m.initialize()
     species, ht = m.effects

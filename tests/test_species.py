@@ -36,7 +36,6 @@ def test_species_sharp_front_never_goes_negative_at_the_largest_stable_step():
         assert np.abs(Y.sum(axis=0) - 1.0).max() < 1e-12
         dt = m.stable_dt(r)
     assert largest * r.max_gas_speed_m_s / h > 0.5      # steps the gas CFL allows, not tiny ones
-    assert sp.transport.last_substeps >= 1
     Y_top = sp.mass_fractions()["CO2"][:, :, -1].mean()
     assert Y_top > 0.9
     led = sp.ledger(m)

@@ -78,9 +78,5 @@ def build_effects(model, effects):
     return [cls(model) for cls in check_effects(effects)]
 
 
-def _register_builtin():
-    # imported here so that registering needs no import order from callers
-    from . import heat_transfer, species  # noqa: F401
-
-
-_register_builtin()
+# the built-in effects register themselves on import (after Effect and register exist)
+from . import heat_transfer, species  # noqa: E402,F401

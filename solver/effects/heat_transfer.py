@@ -100,7 +100,7 @@ class HeatTransfer(Effect):
                 h_in[0, i] = self.thermo.enthalpy_host(Y, p.spec.temperature_K)
         self.transport.phi_in.from_numpy(h_in)
 
-    def parcel_scalars(self, scene, seed) -> dict:
+    def parcel_scalars(self, seed) -> dict:
         """Initial parcel temperatures and heat capacities, per parcel of the seed."""
         return {"temperature": seed["temperature_K"], "heat_capacity": seed["heat_capacity_J_kgK"]}
 
@@ -120,7 +120,7 @@ class HeatTransfer(Effect):
         if n:
             self._parcel_update(n, dt)
         self._temperature_from_enthalpy()
-        out = float(self._parcels_out(n)) if n else 0.0
+        out = float(self._parcel_sums(n)[3]) if n else 0.0
         wall = float(self._sums[0])
         self.energy_in_J += self.last_step["gas_in_J"] + max(wall, 0.0)
         self.energy_out_J += self.last_step["gas_out_J"] + out + max(-wall, 0.0)
@@ -228,56 +228,43 @@ class HeatTransfer(Effect):
                 self.T_parcel[p] = ti.cast((mc * T_p + dt * ha * self._T_lin[I]) / (mc + dt * ha), f32)
 
     @ti.kernel
-    def _parcels_content(self, n: ti.i32, live: ti.i32) -> f64:
-        e = 0.0
-        for p in range(n):
-            if (self.pc.cell[p] >= 0 and live == 1) or (self.pc.cell[p] < 0 and live == 0):
-                d = ti.cast(self.pc.d[p], f64)
-                e += ti.cast(self.pc.w[p], f64) * ti.cast(self.pc.rho[p], f64) * (math.pi / 6.0) * d ** 3 \
-                    * ti.cast(self.c_parcel[p], f64) * ti.cast(self.T_parcel[p], f64)
-        return e
-
-    def _parcels_out(self, n):
-        """Enthalpy of the parcels that left this step (cell -1 until the next compaction)."""
-        return self._parcels_content(n, 0)
-
-    @ti.kernel
-    def _gas_content(self) -> f64:
-        g = self.gas
-        e = 0.0
-        for I in ti.grouped(ti.ndrange(*g.shape)):
-            if g.fluid[I]:
-                e += g.cell_volume * g.eps_g[I] * g.rho[I] * self.transport.phi[0, I]
-        return e
-
-    # ------------------------------------------------------------------ diagnostics
-    @ti.kernel
-    def _mean_temperatures(self, n: ti.i32) -> ti.types.vector(4, f64):
-        """(gas mass, gas mass x T, parcel mass, parcel mass x T)."""
-        g = self.gas
+    def _parcel_sums(self, n: ti.i32) -> ti.types.vector(4, f64):
+        """Over the parcels: (mass, mass x T, enthalpy W m c_s T) of those in the vessel, and
+        the enthalpy of those that left this step (cell -1 until the next compaction)."""
         s = ti.Vector([0.0, 0.0, 0.0, 0.0], dt=f64)
+        for p in range(n):
+            d = ti.cast(self.pc.d[p], f64)
+            m = ti.cast(self.pc.w[p], f64) * ti.cast(self.pc.rho[p], f64) * (math.pi / 6.0) * d ** 3
+            T = ti.cast(self.T_parcel[p], f64)
+            e = m * ti.cast(self.c_parcel[p], f64) * T
+            if self.pc.cell[p] >= 0:
+                s += ti.Vector([m, m * T, e, 0.0])
+            else:
+                s += ti.Vector([0.0, 0.0, 0.0, e])
+        return s
+
+    @ti.kernel
+    def _gas_sums(self) -> ti.types.vector(3, f64):
+        """Over the gas cells: (mass, mass x T, enthalpy M h)."""
+        g = self.gas
+        s = ti.Vector([0.0, 0.0, 0.0], dt=f64)
         for I in ti.grouped(ti.ndrange(*g.shape)):
             if g.fluid[I]:
                 m = g.cell_volume * g.eps_g[I] * g.rho[I]
-                s += ti.Vector([m, m * self.temperature[I], 0.0, 0.0])
-        for p in range(n):
-            if self.pc.cell[p] >= 0:
-                d = ti.cast(self.pc.d[p], f64)
-                m = ti.cast(self.pc.w[p], f64) * ti.cast(self.pc.rho[p], f64) * (math.pi / 6.0) * d ** 3
-                s += ti.Vector([0.0, 0.0, m, m * ti.cast(self.T_parcel[p], f64)])
+                s += ti.Vector([m, m * self.temperature[I], m * self.transport.phi[0, I]])
         return s
 
+    # ------------------------------------------------------------------ diagnostics
     def ledger(self, model) -> dict:
         """Cumulative enthalpy in/out (J), the current content of gas and parcels (J) and their
         mass-weighted mean temperatures (K; NaN without parcels)."""
-        n = self.pc.n
-        parcels = float(self._parcels_content(n, 1)) if n else 0.0
-        s = self._mean_temperatures(n)
+        ps = self._parcel_sums(self.pc.n) if self.pc.n else np.zeros(4)
+        gs = self._gas_sums()
         return {"energy_in_J": self.energy_in_J, "energy_out_J": self.energy_out_J,
-                "wall_heat_J": self.wall_heat_J, "gas_enthalpy_J": float(self._gas_content()),
-                "solids_enthalpy_J": parcels,
-                "gas_temperature_K": float(s[1] / s[0]) if s[0] > 0 else float("nan"),
-                "solids_temperature_K": float(s[3] / s[2]) if s[2] > 0 else float("nan")}
+                "wall_heat_J": self.wall_heat_J, "gas_enthalpy_J": float(gs[2]),
+                "solids_enthalpy_J": float(ps[2]),
+                "gas_temperature_K": float(gs[1] / gs[0]) if gs[0] > 0 else float("nan"),
+                "solids_temperature_K": float(ps[1] / ps[0]) if ps[0] > 0 else float("nan")}
 
     def gas_temperature(self) -> np.ndarray:
         return self.temperature.to_numpy()

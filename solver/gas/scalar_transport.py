@@ -142,23 +142,24 @@ class ScalarTransport:
                         R, _ = f.wrap_cell(I + ea)
                         m_lo = self.rec.m[a][lo] * dts
                         m_hi = self.rec.m[a][hi] * dts
-                        if m_lo > 0.0:
-                            num += m_lo * self._upwind(s, a, lo, L, I)
-                        if m_hi < 0.0:
-                            num -= m_hi * self._upwind(s, a, hi, R, I)
-                        # ledger: what boundary faces carried (outflow positive out)
+                        # what comes in is added once; a boundary face's share also goes
+                        # to the ledger (outflow positive out)
                         klo = f.face_kind[a][lo]
                         khi = f.face_kind[a][hi]
-                        if klo == INLET or klo == OUTLET:
-                            if m_lo > 0.0:
-                                self.boundary[s, 0] += m_lo * self._upwind(s, a, lo, L, I)
-                            else:
-                                self.boundary[s, 1] -= m_lo * self.phi[s, I]
-                        if khi == INLET or khi == OUTLET:
-                            if m_hi < 0.0:
-                                self.boundary[s, 0] -= m_hi * self._upwind(s, a, hi, R, I)
-                            else:
-                                self.boundary[s, 1] += m_hi * self.phi[s, I]
+                        if m_lo > 0.0:
+                            c = m_lo * self._upwind(s, a, lo, L, I)
+                            num += c
+                            if klo == INLET or klo == OUTLET:
+                                self.boundary[s, 0] += c
+                        elif klo == INLET or klo == OUTLET:
+                            self.boundary[s, 1] -= m_lo * self.phi[s, I]
+                        if m_hi < 0.0:
+                            c = -m_hi * self._upwind(s, a, hi, R, I)
+                            num += c
+                            if khi == INLET or khi == OUTLET:
+                                self.boundary[s, 0] += c
+                        elif khi == INLET or khi == OUTLET:
+                            self.boundary[s, 1] += m_hi * self.phi[s, I]
                     self._new[s, I] = num / den if den > 0.0 else self.phi[s, I]
 
     @ti.kernel

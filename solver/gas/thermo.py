@@ -106,20 +106,21 @@ class GasThermo:
         return t
 
     @ti.func
-    def enthalpy(self, y, T):
+    def _mixture(self, tab: ti.template(), y, T):
+        """Mass-fraction-weighted per-species table value at T."""
         i, w = self._slot(T)
-        h = 0.0
+        v = 0.0
         for s in ti.static(range(self.ns)):
-            h += y[s] * ((1.0 - w) * self.h_tab[s, i] + w * self.h_tab[s, i + 1])
-        return h
+            v += y[s] * ((1.0 - w) * tab[s, i] + w * tab[s, i + 1])
+        return v
+
+    @ti.func
+    def enthalpy(self, y, T):
+        return self._mixture(self.h_tab, y, T)
 
     @ti.func
     def heat_capacity(self, y, T):
-        i, w = self._slot(T)
-        c = 0.0
-        for s in ti.static(range(self.ns)):
-            c += y[s] * ((1.0 - w) * self.cp_tab[s, i] + w * self.cp_tab[s, i + 1])
-        return c
+        return self._mixture(self.cp_tab, y, T)
 
     @ti.func
     def viscosity(self, T):
