@@ -5,7 +5,9 @@ wide, 0.5 mm glass beads (2500 kg/m^3) filling the lower half at solids fraction
 blown through the whole bottom at 3 u_mf (0.57 m/s; u_mf 0.19 m/s, Wen & Yu) and a pressure
 outlet on top. The box is sized so that there are about 10 parcels per cell of the grid
 (n_cells = N / 10). ``plant=`` runs a plant's geometry and physics instead, with
-``numerics.n_parcels`` set to each N.
+``numerics.n_parcels`` set to each N; ``compare_effects=True`` (with a plant) runs each N
+twice, cold flow (``physics.effects: []``) and with ``species`` and ``heat_transfer``, so that
+the table shows what the heat and species effects cost per parcel-step.
 
 Timing: ``warmup`` steps first (kernel compilation, the bed starting to move), then
 ``repeats`` timings of ``steps`` whole steps each (``model.step`` + ``model.stable_dt``),
@@ -58,17 +60,26 @@ def bubbling_box_scene(n_parcels: int, parcels_per_cell: float = 10.0, pressure_
                           pressure_tolerance=pressure_tolerance, seed=seed))
 
 
-def _plant_scene(plant, n_parcels):
+#: the effects ``compare_effects`` sets against cold flow
+HEAT_AND_SPECIES = ("species", "heat_transfer")
+
+
+def _plant_scene(plant, n_parcels, effects=None):
     from .build import build_scene
     from .templates import load_plant
-    return build_scene(load_plant(plant, {"numerics.n_parcels": int(n_parcels)}))
+    sets = {"numerics.n_parcels": int(n_parcels)}
+    if effects is not None:
+        sets["physics.effects"] = list(effects)
+    return build_scene(load_plant(plant, sets))
 
 
 def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 3, plant=None,
-              pressure_tolerance: float = 1e-8) -> dict:
+              pressure_tolerance: float = 1e-8, effects=None) -> dict:
+    """One row; ``effects`` (with a plant) replaces the plant's ``physics.effects``."""
     from solver.model import Model
     from solver.phase_timer import PhaseTimer
-    scene = _plant_scene(plant, n_parcels) if plant else bubbling_box_scene(n_parcels, pressure_tolerance=pressure_tolerance)
+    scene = (_plant_scene(plant, n_parcels, effects) if plant
+             else bubbling_box_scene(n_parcels, pressure_tolerance=pressure_tolerance))
     model = Model(scene)
     model.initialize()
     dt = model.dt_s
@@ -113,29 +124,37 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
             "projection_rounds": statistics.mean(rounds) if rounds else 0.0,
             "pressure_tolerance": scene.numerics.pressure_tolerance,
             "ms_per_step": statistics.median(per) * model.parcels.n * 1e-6, "dt_s": dt,
+            "effects": "+".join(scene.physics.effects) or "none",
             "phase_shares": timer.shares()}
 
 
 def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20, warmup: int = 10,
           repeats: int = 3, arch: str = "cpu", threads: int | None = None, pressure_tolerance: float = 1e-8,
-          echo=None) -> list[dict]:
+          echo=None, compare_effects: bool = False) -> list[dict]:
     import solver.runtime
     if model not in MODELS:
         raise ValueError(f"--model: {model!r} is not available (available: {', '.join(MODELS)})")
+    if compare_effects and not plant:
+        raise ValueError("--compare-effects: needs --plant (the bubbling box has no gas tables)")
     solver.runtime.init(arch, threads=threads)
+    variants = ((), HEAT_AND_SPECIES) if compare_effects else (None,)
     rows = []
     for n in parcels:
-        row = bench_one(int(n), steps, warmup, repeats, plant, pressure_tolerance)
-        row.update(model=model, arch=arch, threads=threads)
-        rows.append(row)
-        if echo:
-            echo(format_table([row], header=not rows[:-1]))
-            echo(format_phases(row))
+        for effects in variants:
+            row = bench_one(int(n), steps, warmup, repeats, plant, pressure_tolerance, effects)
+            row.update(model=model, arch=arch, threads=threads)
+            rows.append(row)
+            if echo:
+                echo(format_table([row], header=not rows[:-1]))
+                echo(format_phases(row))
+        if compare_effects and echo:
+            cold, hot = rows[-2]["ns_per_parcel_step"], rows[-1]["ns_per_parcel_step"]
+            echo(f"  heat+species / cold flow: {hot / cold:.2f} x the cost per parcel-step")
     return rows
 
 
 def format_table(rows, header=True) -> str:
-    cols = [("model", "{}"), ("parcels", "{:d}"), ("grid", "{}"), ("parcels_per_cell", "{:.1f}"),
+    cols = [("model", "{}"), ("effects", "{}"), ("parcels", "{:d}"), ("grid", "{}"), ("parcels_per_cell", "{:.1f}"),
             ("steps", "{:d}"), ("repeats", "{:d}"), ("pressure_iterations", "{:.1f}"),
             ("packing_iterations", "{:.1f}"), ("projection_rounds", "{:.2f}"), ("pressure_tolerance", "{:.0e}"), ("ms_per_step", "{:.1f}"), ("ns_min", "{:.1f}"),
             ("ns_max", "{:.1f}"), ("ns_per_parcel_step", "{:.1f}")]

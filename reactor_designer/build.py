@@ -168,6 +168,11 @@ def _heat_capacity(plant, m) -> float:
     return DEFAULT_HEAT_CAPACITY
 
 
+def _schedule(points, n_patches: int) -> tuple:
+    """A plant schedule as the Scene's ((time s, kg/s per patch), ...)."""
+    return tuple((p.time, p.mass_flow / n_patches) for p in points)
+
+
 def _wall_thermal(plant):
     sc = _scene()
     w = plant.vessel.walls
@@ -193,7 +198,9 @@ def _scene_parts(plant):
         for k, patch in enumerate(patches):
             name = g.name if len(patches) == 1 else f"{g.name}_{k + 1}"
             gas_inlets.append(sc.GasInlet(name=name, location=patch, mass_flow_kg_s=total / len(patches),
-                                          temperature_K=g.temperature, mass_fractions=Y))
+                                          temperature_K=g.temperature, mass_fractions=Y,
+                                          schedule=_schedule(g.schedule, len(patches)),
+                                          schedule_mode=g.schedule_mode))
     outlets = []
     for o in plant.outlets:
         patches = _patches(plant, o.location)
@@ -216,7 +223,8 @@ def _scene_parts(plant):
             solids_inlets.append(sc.SolidsInlet(
                 name=s.name if len(ps) == 1 else f"{s.name}_{k + 1}", location=patch, material=s.material,
                 mass_flow_kg_s=s.mass_flow / len(ps), temperature_K=s.temperature, voidage=s.voidage,
-                carrier_gas=s.carrier_gas, composition=dict(comp)))
+                carrier_gas=s.carrier_gas, composition=dict(comp),
+                schedule=_schedule(s.schedule, len(ps)), schedule_mode=s.schedule_mode))
     solids_outlets = []
     for s in plant.solids_outlets:
         if not s.enabled:
@@ -225,7 +233,9 @@ def _scene_parts(plant):
             solids_outlets.append(sc.SolidsOutlet(
                 name=s.name if len(ps) == 1 else f"{s.name}_{k + 1}", location=patch, mode=s.mode,
                 mass_flow_kg_s=(s.mass_flow or 0.0) / len(ps),
-                return_to=tuple(s.return_to) if s.return_to is not None else None))
+                return_to=tuple(s.return_to) if s.return_to is not None else None,
+                target_inventory_kg=s.target_inventory,
+                schedule=_schedule(s.schedule, len(ps)), schedule_mode=s.schedule_mode))
     beds = ()
     if plant.initial_bed is not None:
         b = plant.initial_bed
@@ -250,7 +260,8 @@ def _scene_parts(plant):
         end_time_s=n.end_time, dt_initial_s=n.dt_initial, dt_min_s=n.dt_min, dt_max_s=n.dt_max, cfl=n.cfl,
         parcel_travel_cells=n.parcel_travel_cells, pressure_tolerance=n.pressure_tolerance,
         max_pressure_iterations=n.max_pressure_iterations, n_parcels=n.n_parcels, parcel_weight=w,
-        sort_interval_steps=n.sort_interval_steps, averaging_start_s=n.averaging_start,
+        sort_interval_steps=n.sort_interval_steps,
+        parcel_capacity=int(n.parcel_capacity) if n.parcel_capacity is not None else None, averaging_start_s=n.averaging_start,
         output_interval_s=n.output_interval, checkpoint_interval_s=n.checkpoint_interval, seed=n.seed)
     return dict(grid=grid_of(plant), vessel=vessel, gas=_gas(plant), gas_inlets=tuple(gas_inlets),
                 outlets=tuple(outlets), solids_inlets=tuple(solids_inlets), solids_outlets=tuple(solids_outlets),

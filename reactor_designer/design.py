@@ -124,10 +124,17 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
                             for zk, ek in zip(z, prof)]
     inv = s["solids_inventory_kg"]
     out["mass_balance"] = {
-        "solids": _balance(0.0, np.sum(s["solids_out_kg"][win]), inv[last] - inv[before], inv[before]),
+        "solids": _balance(float(np.sum(s["solids_in_kg"][win])) if "solids_in_kg" in s else 0.0,
+                           np.sum(s["solids_out_kg"][win]), inv[last] - inv[before], inv[before]),
         "gas": _balance(np.sum(s["gas_in_kg"][win]), np.sum(s["gas_out_kg"][win]),
                         np.sum(s["gas_accumulation_kg"][win]), np.mean(s["gas_mass_kg"][win])),
     }
+    span = float(t[last] - t[before])
+    if "cyclone_loading_kg" in s and span > 0:
+        # solids the gas carried out (the cyclones' loading), returned or not
+        out["cyclone_loading_kg_s"] = _f(float(np.sum(s["cyclone_loading_kg"][win])) / span)
+    if "solids_in_kg" in s and span > 0:
+        out["solids_feed_kg_s"] = _f(float(np.sum(s["solids_in_kg"][win])) / span)
     if "energy_content_J" in s and np.isfinite(s["energy_content_J"][last]):
         out["energy_balance"] = _energy_balance(s, before, last)
         out["gas_temperature_K"] = _f(np.mean(s["gas_temperature_K"][win]))

@@ -8,8 +8,10 @@ run goes on (``h5py.File(path, "r", libver="latest", swmr=True)``; :func:`open_r
   averaging window start, material density, sample and output intervals.
 * ``/grid/{origin, cell_size, shape, fluid, z_m}``: the grid, gas-cell mask, layer centres.
 * ``/series/<column>`` (N,): one row per sample (every ``sample_interval_s``, exactly);
-  columns in :data:`SERIES`; ledger columns (``gas_in_kg``, ...) are sums over the steps
-  since the previous row; ``solids_wall_force_N`` and ``solids_stress_force_N`` are the mean
+  columns in :data:`SERIES`; ledger columns (``gas_in_kg``, ..., ``solids_out_kg`` (net:
+  carried out with the gas and not returned, plus withdrawn), ``solids_in_kg`` (fed by the
+  solids inlets), ``cyclone_loading_kg`` (carried out with the gas, returned or not)) are
+  sums over the steps since the previous row; ``solids_wall_force_N`` and ``solids_stress_force_N`` are the mean
   vertical force (upward positive) of the walls (bounces, and the packing stops' reactions
   handed on to them) and of the solid stress (the packing correction) on the solids since
   the previous row; with ``heat_transfer``, ``energy_in_total_J``/``energy_out_total_J``
@@ -43,21 +45,22 @@ RESULTS_NAME = "results.h5"
 SERIES = (
     "time_s", "step", "dt_s", "wall_time_s", "parcel_steps",
     "pressure_drop_Pa", "pressure_drop_rows_Pa", "bed_height_m", "solids_inventory_kg", "n_parcels",
-    "gas_mass_kg", "gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg",
-    "pressure_iterations_mean", "pressure_iterations_max", "pressure_unconverged_steps", "steps",
+    "gas_mass_kg", "gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "solids_in_kg",
+    "cyclone_loading_kg", "pressure_iterations_mean", "pressure_iterations_max", "pressure_unconverged_steps", "steps",
     "max_gas_speed_m_s", "max_parcel_speed_m_s", "solids_wall_force_N", "solids_stress_force_N",
     "energy_in_total_J", "energy_out_total_J", "energy_content_J", "gas_temperature_K", "solids_temperature_K",
     *(f"element_{e}_{q}" for e in ("C", "H", "O", "N") for q in ("in_total_kg", "out_total_kg", "content_kg")),
 )
 #: columns of the heat and species effects: NaN in a run without them
 EFFECT_SERIES = SERIES[SERIES.index("energy_in_total_J"):]
-_LEDGER = ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "pressure_iterations",
+_LEDGER = ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "solids_in_kg", "cyclone_loading_kg",
+           "pressure_iterations",
            "pressure_iterations_max", "pressure_unconverged_steps", "steps", "parcel_steps",
            "solids_wall_impulse_Ns", "solids_stress_impulse_Ns")
 # series and ledger counters a file or checkpoint of an earlier version may lack (NaN rows,
 # counters from zero)
-_SERIES_ADDED = ("solids_wall_force_N", "solids_stress_force_N") + EFFECT_SERIES
-_LEDGER_ADDED = ("solids_wall_impulse_Ns", "solids_stress_impulse_Ns")
+_SERIES_ADDED = ("solids_wall_force_N", "solids_stress_force_N", "solids_in_kg", "cyclone_loading_kg") + EFFECT_SERIES
+_LEDGER_ADDED = ("solids_wall_impulse_Ns", "solids_stress_impulse_Ns", "solids_in_kg", "cyclone_loading_kg")
 _CHUNK = 1024
 
 
@@ -241,6 +244,8 @@ class ResultsWriter:
         c["gas_out_kg"] += r.gas_outflow_kg
         c["gas_accumulation_kg"] += r.gas_accumulation_kg
         c["solids_out_kg"] += r.solids_out_kg
+        c["solids_in_kg"] += r.solids_in_kg
+        c["cyclone_loading_kg"] += r.cyclone_kg
         c["pressure_iterations"] += r.pressure_iterations
         c["pressure_iterations_max"] = max(c["pressure_iterations_max"], r.pressure_iterations)
         c["pressure_unconverged_steps"] += 0 if r.pressure_converged else 1
@@ -283,7 +288,7 @@ class ResultsWriter:
             "max_gas_speed_m_s": r.max_gas_speed_m_s if r else 0.0,
             "max_parcel_speed_m_s": r.max_parcel_speed_m_s if r else 0.0,
         }
-        for k in ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg"):
+        for k in ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "solids_in_kg", "cyclone_loading_kg"):
             row[k] = c[k] - last[k]
         row.update(effect_columns(m))
         for k, key in (("solids_wall_force_N", "solids_wall_impulse_Ns"), ("solids_stress_force_N", "solids_stress_impulse_Ns")):

@@ -19,7 +19,8 @@ from .quantities import (GAS_SPECIES, Acceleration, Fraction, MassFlow, MolarMas
                          NormalFlow, Num, PositiveInt, PositiveNumber, PosLength, PosTime, Pressure, Restitution,
                          Stiffness, Stress, TempDiff, Temperature, Time, Velocity, Viscosity, check_fractions)
 from .schema_base import Base
-from .schema_solids import (InitialBed, Lognormal, Material, SizeDistribution, SolidsInlet, SolidsOutlet,
+from .schema_solids import (InitialBed, Lognormal, Material, SchedulePoint, SizeDistribution, SolidsInlet, SolidsOutlet,
+                            check_schedule,
                             SpeciesProps)
 from .schema_vessel import Location, Vessel
 
@@ -89,7 +90,14 @@ class GasInlet(GasComposition):
     normal_flow: Optional[NormalFlow] = None
     pressure: Optional[Pressure] = None
     temperature: Temperature
+    schedule: list[SchedulePoint] = Field(default_factory=list)
+    schedule_mode: Literal["ramp", "steps"] = "ramp"
     enabled: bool = True
+
+    @field_validator("schedule")
+    @classmethod
+    def _schedule(cls, v):
+        return check_schedule(v)
 
     @model_validator(mode="after")
     def _one_flow(self):
@@ -241,7 +249,9 @@ class Numerics(Base):
     """Grid, parcels, time stepping and output. ``cell_size`` is one length or [dx, dy, dz];
     or give ``cells: [nx, ny, nz]`` to divide the vessel's bounding box into that many.
     Parcels: exactly one of ``n_parcels`` (in the initial bed), ``parcel_weight`` (real
-    particles per parcel) or ``parcel_diameter`` (a parcel as a sphere of that diameter)."""
+    particles per parcel) or ``parcel_diameter`` (a parcel as a sphere of that diameter).
+    ``parcel_capacity``: parcels the store holds (default: 1.2 x the initial bed's plus what
+    the solids inlets feed, see the README's "Solids flowing through")."""
 
     cell_size: Optional[tuple[PosLength, PosLength, PosLength]] = None
     cells: Optional[tuple[PositiveInt, PositiveInt, PositiveInt]] = None
@@ -259,6 +269,7 @@ class Numerics(Base):
     pressure_tolerance: Num(0.0, 1e-2, lo_open=True, hi_open=True) = 1e-8
     max_pressure_iterations: PositiveInt = 500
     sort_interval_steps: PositiveInt = 50
+    parcel_capacity: Optional[Num(16, integer=True)] = None
     output_interval: PosTime = 0.05
     checkpoint_interval: Optional[PosTime] = None
     seed: NonNegInt = 0

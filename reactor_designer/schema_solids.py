@@ -9,7 +9,7 @@ from pydantic import Field, field_validator, model_validator
 
 from .quantities import (PROXIMATE, SOLID_SPECIES, Coord, Density, Fraction, HeatCapacity, Length, Mass, MassFlow,
                          MolarMass, Name, NonNegNumber, Num, OpenFraction, PosLength, Pressure, Restitution, Stress,
-                         Temperature, check_fractions)
+                         Temperature, Time, check_fractions)
 from .schema_base import Base
 from .schema_vessel import Location
 
@@ -26,10 +26,26 @@ def _solid_composition(comp: dict[str, float], what: str) -> None:
             raise ValueError(f"{what}: the proximate analysis ({', '.join(PROXIMATE)}) sums to {total:.9g}, not 1")
 
 
+class SchedulePoint(Base):
+    """One point of an inlet or withdrawal schedule: from ``time`` on, ``mass_flow``."""
+
+    time: Time
+    mass_flow: MassFlow
+
+
+def check_schedule(points):
+    times = [p.time for p in points]
+    if any(b <= a for a, b in zip(times, times[1:])):
+        raise ValueError(f"schedule times must increase (got {times})")
+    return points
+
+
 class SolidsInlet(Base):
     """Solids fed at ``mass_flow``; ``composition`` (mass fractions on the particle, e.g.
     ``{C: 0.009, H: 0.00072}``) defaults to the material's; ``carrier_gas`` names the gas inlet
-    that conveys them (same port)."""
+    that conveys them (same port). ``schedule``: ``[{time: 0 s, mass_flow: 0 kg/s}, {time:
+    60 s, mass_flow: 1 kg/s}]`` changes the feed in time, ``schedule_mode`` ``ramp`` (linear
+    between the points) or ``steps`` (each value from its time on)."""
 
     name: Name
     location: Location
@@ -39,7 +55,14 @@ class SolidsInlet(Base):
     composition: Optional[dict[str, Fraction]] = None
     voidage: OpenFraction = 0.9
     carrier_gas: Optional[Name] = None
+    schedule: list[SchedulePoint] = Field(default_factory=list)
+    schedule_mode: Literal["ramp", "steps"] = "ramp"
     enabled: bool = True
+
+    @field_validator("schedule")
+    @classmethod
+    def _schedule(cls, v):
+        return check_schedule(v)
 
     @field_validator("composition")
     @classmethod
@@ -72,7 +95,14 @@ class SolidsOutlet(Base):
     target_inventory: Optional[Mass] = None
     return_to: Optional[tuple[Coord, Coord, Coord]] = None
     pressure: Optional[Pressure] = None
+    schedule: list[SchedulePoint] = Field(default_factory=list)
+    schedule_mode: Literal["ramp", "steps"] = "ramp"
     enabled: bool = True
+
+    @field_validator("schedule")
+    @classmethod
+    def _schedule(cls, v):
+        return check_schedule(v)
 
     @model_validator(mode="after")
     def _mode(self):

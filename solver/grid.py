@@ -177,6 +177,15 @@ def _select_patch_faces(grid, outward: np.ndarray, loc: PatchLocation, taken: np
     return cand[sel]
 
 
+def patch_faces(geometry: GridGeometry, loc: PatchLocation):
+    """Boundary faces of the vessel at a location, whatever their kind (solids inlets and
+    withdrawals sit on walls or on gas patches): (faces (k, 3), axis, side)."""
+    g = geometry.grid
+    _, outward = _boundary_faces(geometry.fluid, loc.axis, g.periodic[loc.axis])
+    faces = _select_patch_faces(g, outward, loc, np.zeros(outward.shape, dtype=bool))
+    return faces, loc.axis, loc.side
+
+
 def build_geometry(scene: Scene) -> GridGeometry:
     """Cell flags, face kinds and patches of a scene. Raises SceneError for an empty patch."""
     g = scene.grid

@@ -10,6 +10,8 @@ A step, in order (MP-PIC; architecture.md):
    explicit bounded correction inside the push, or the implicit packing projection
    (predicted positions deposited, packing equation solved, parcels corrected, then what
    they still overpack relieved on their positions, ``solver.solids.close_pack``);
+4b. solids flowing through (``solver.parcels.solids_flow``, when the scene has solids
+   inlets or outlets): the cyclone return, withdrawals, then the inlets' new parcels;
 5. effects in their slots: gas scalars carried with the step's mass fluxes (enthalpy,
    mass fractions), then exchanges and sources; the equation of state refreshed;
 6. ledgers and guards: gas mass, solids mass, NaN and overpacking checks; next dt.
@@ -28,6 +30,7 @@ from .interphase import Interphase
 from .parcels import ParcelStore, seed_initial_beds
 from .phase_timer import phase
 from .scene import Scene, SceneError
+from .parcels.solids_flow import SolidsFlow, inlet_parcels, schedule_mean
 from .solids.mppic import MPPIC
 
 
@@ -45,6 +48,8 @@ class StepReport:
     max_parcel_travel_cells: float
     max_gas_speed_m_s: float
     finite: bool = True
+    solids_in_kg: float = 0.0          # injected by the solids inlets
+    cyclone_kg: float = 0.0            # solids that left with the gas (returned or not)
 
     @property
     def gas_imbalance_kg(self) -> float:
@@ -70,11 +75,25 @@ class Model:
         self.rng = np.random.default_rng(num.seed)
         self._seed = seed_initial_beds(scene, self.geometry, self.rng)
         n0 = 0 if self._seed is None else len(self._seed["d"])
+        self.initial_parcel_mass_kg = self._seed["mass_kg"] / n0 if n0 else 0.0
         capacity = max(16, int(np.ceil(n0 * num.parcel_capacity_factor)) + 16)
+        if scene.solids_inlets:
+            capacity += inlet_parcels(scene, self.initial_parcel_mass_kg, n0)
+        if num.parcel_capacity is not None:
+            if num.parcel_capacity < n0:
+                raise SceneError(f"numerics.parcel_capacity: {num.parcel_capacity} is below the initial bed's "
+                                 f"{n0} parcels")
+            capacity = num.parcel_capacity
         self.parcels = ParcelStore(capacity, scene.grid.shape, scene.grid.origin, scene.grid.cell_size)
         self.interphase = Interphase(self.gas, self.parcels,
                                      mean_velocity_field=scene.physics.mppic.stress_treatment == "snider")
         self.solids = MPPIC(scene, self.gas, self.parcels, self.interphase)
+        # solids inlets, withdrawals and the cyclone return: built only when the scene has them
+        self.solids_flow = SolidsFlow(self) if (scene.solids_inlets or scene.solids_outlets) else None
+        self._scheduled_inlets = [i for i in scene.gas_inlets if i.schedule]
+        self.solids_in_kg = 0.0
+        self.cyclone_kg = 0.0
+        self.last_flow = None
         self.fields = {name: True for name in effects_mod.BASE_FIELDS}
         self.gas_thermo = None          # solver.gas.thermo.GasThermo, made by the effects that need one
         self.effects = [cls(self) for cls in effect_classes]
@@ -137,6 +156,8 @@ class Model:
         self.solids.compute_stress()
         self.interphase.face_data(self.solids.tau)       # diagnostics before the first step
         self.initial_solids_kg = self.parcels.mass_kg()
+        if self.solids_flow is not None:
+            self.solids_flow.initialize()
         self._initialized = True
 
     def _solids_weight_per_height(self):
@@ -160,6 +181,10 @@ class Model:
 
     def _step(self, dt: float, t) -> StepReport:
         ip, gas = self.interphase, self.gas
+        for inlet in self._scheduled_inlets:
+            # the schedule's mean over the step: the gas fed is the schedule's integral
+            gas.set_inlet_mass_flow(inlet.name, schedule_mean(inlet.schedule, inlet.schedule_mode, self.time_s,
+                                                              self.time_s + dt, inlet.mass_flow_kg_s))
         with phase(t, "deposit"):
             ip.deposit(dt)
         led = self.gas_solver.step(dt)
@@ -172,6 +197,21 @@ class Model:
         with phase(t, "parcel_push"):
             self.solids.push(dt)
         self.solids.correct(dt)
+        out_kg = float(self.solids.removed_mass[None])
+        out_n = int(self.solids.removed_count[None])
+        in_kg = cyclone_kg = 0.0
+        resort = False
+        self.last_flow = None
+        if self.solids_flow is not None:
+            with phase(t, "solids_flow"):
+                fl = self.last_flow = self.solids_flow.step(self.time_s, dt)
+            cyclone_kg = out_kg          # what left with the gas: the cyclones' loading
+            out_kg += fl.withdrawn_kg - fl.returned_kg
+            out_n += fl.withdrawn_n - fl.returned_n
+            in_kg = fl.injected_kg
+            self.solids_in_kg += in_kg
+            self.cyclone_kg += cyclone_kg
+            resort = fl.injected_n > 0 or fl.returned_n > 0   # new or moved parcels: sort them into place
         if self.effects:
             with phase(t, "effects"):
                 for e in self.effects:
@@ -182,20 +222,19 @@ class Model:
                         e.after_parcels(self, dt)
                 if self.gas_thermo is not None:
                     self.gas_thermo.refresh_eos()
-        out_kg = float(self.solids.removed_mass[None])
-        out_n = int(self.solids.removed_count[None])
         self.solids_out_kg += out_kg
         self.parcels_out += out_n
         self.step_count += 1
         self.time_s += dt
-        if out_n or self.step_count % self.scene.numerics.sort_interval_steps == 0:
+        if out_n or resort or self.step_count % self.scene.numerics.sort_interval_steps == 0:
             with phase(t, "sort"):
                 self.parcels.compact_and_sort()
         vmax = self.gas_solver.max_velocity()
         report = StepReport(dt, led.inflow_kg, led.outflow_kg, led.accumulation_kg, led.iterations, led.converged,
                             out_kg, out_n, float(self.solids.max_speed[None]), float(self.solids.max_travel[None]),
                             vmax, bool(np.isfinite(vmax) and np.isfinite(self.solids.max_speed[None])
-                                       and self.solids.nonfinite[None] == 0 and np.isfinite(led.accumulation_kg)))
+                                       and self.solids.nonfinite[None] == 0 and np.isfinite(led.accumulation_kg)),
+                            in_kg, cyclone_kg)
         self.last_report = report
         self._fraction_stale = True
         return report
@@ -323,6 +362,10 @@ class Model:
         st["ledger/solids_out_kg"] = np.float64(self.solids_out_kg)
         st["ledger/parcels_out"] = np.int64(self.parcels_out)
         st["ledger/initial_solids_kg"] = np.float64(self.initial_solids_kg)
+        st["ledger/solids_in_kg"] = np.float64(self.solids_in_kg)
+        st["ledger/cyclone_kg"] = np.float64(self.cyclone_kg)
+        if self.solids_flow is not None:
+            st.update({f"solids_flow/{k}": v for k, v in self.solids_flow.state().items()})
         for e in self.effects:
             if hasattr(e, "state"):
                 st.update({f"effects/{e.name}/{k}": v for k, v in e.state().items()})
@@ -343,6 +386,11 @@ class Model:
         self.solids_out_kg = float(st["ledger/solids_out_kg"])
         self.parcels_out = int(st["ledger/parcels_out"])
         self.initial_solids_kg = float(st["ledger/initial_solids_kg"])
+        self.solids_in_kg = float(st.get("ledger/solids_in_kg", 0.0))
+        self.cyclone_kg = float(st.get("ledger/cyclone_kg", 0.0))
+        if self.solids_flow is not None:
+            self.solids_flow.initialize()
+            self.solids_flow.load_state({k.split("/", 1)[1]: v for k, v in st.items() if k.startswith("solids_flow/")})
         self._fraction_stale = True
         for e in self.effects:
             if hasattr(e, "initialize"):

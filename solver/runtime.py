@@ -27,8 +27,11 @@ PARALLEL_SCATTER_THREADS = 8
 
 
 def init(arch: str = "cpu", threads: int | None = None, device_memory_GB: float | None = None,
-         debug: bool = False) -> str:
+         debug: bool = False, kernel_profiler: bool = False) -> str:
     """Initialise Taichi for ``arch`` ("cpu" or "gpu"); returns the arch in use.
+
+    ``kernel_profiler``: Taichi's kernel profiler on (``ti.profiler``); kernels compiled with
+    it are cached apart from those without.
 
     The kernel cache lives in ``$REACTOR_DESIGNER_CACHE`` (default ``~/.cache/reactor-designer/taichi``)
     so that repeated runs and CI skip recompilation.
@@ -36,7 +39,7 @@ def init(arch: str = "cpu", threads: int | None = None, device_memory_GB: float 
     arch = arch.lower()
     if arch not in ("cpu", "gpu", "cuda"):
         raise ValueError(f"arch: {arch!r} is not cpu or gpu")
-    key = (arch, threads, device_memory_GB, debug)
+    key = (arch, threads, device_memory_GB, debug, kernel_profiler)
     if _state["arch"] == key:
         return arch
     cache = cache_dir()
@@ -45,7 +48,8 @@ def init(arch: str = "cpu", threads: int | None = None, device_memory_GB: float 
     # CI run recompile from cold (45 min instead of minutes). Keep the whole cache.
     kwargs = dict(default_fp=ti.f64, default_ip=ti.i32, offline_cache=True,
                   offline_cache_file_path=cache, offline_cache_cleaning_policy="never",
-                  offline_cache_max_size_of_files=2**31 - 1, log_level=ti.WARN, debug=debug)
+                  offline_cache_max_size_of_files=2**31 - 1, log_level=ti.WARN, debug=debug,
+                  kernel_profiler=kernel_profiler)
     if arch == "cpu":
         kwargs["arch"] = ti.cpu
         if threads:
@@ -54,6 +58,7 @@ def init(arch: str = "cpu", threads: int | None = None, device_memory_GB: float 
         kwargs["arch"] = ti.cuda
         if device_memory_GB:
             kwargs["device_memory_GB"] = float(device_memory_GB)
+    _short_source_positions(not debug)
     ti.init(**kwargs)
     _state["arch"] = key
     if not _state.get("atexit"):
@@ -63,6 +68,28 @@ def init(arch: str = "cpu", threads: int | None = None, device_memory_GB: float 
         atexit.register(reset)
         _state["atexit"] = True
     return arch
+
+
+def _short_source_positions(on: bool) -> None:
+    """Taichi's front end formats, for every AST node of every kernel it builds (and it
+    builds each kernel of each new solver object, cached or not, to find its cache key), the
+    node's source lines with a caret hint wrapped to 80 columns, for error messages: 25 % of
+    building a model (measured with py-spy on the solids-flow test scene, warm cache). With
+    ``on``, the position is file, line, function and the source line (what an error message
+    needs); ``debug=True`` keeps Taichi's full hint."""
+    from taichi.lang.ast import ast_transformer_utils as atu
+    ctx = atu.ASTTransformerContext
+    if "_full_get_pos_info" not in _state:
+        _state["_full_get_pos_info"] = ctx.get_pos_info
+    if not on:
+        ctx.get_pos_info = _state["_full_get_pos_info"]
+        return
+
+    def get_pos_info(self, node):
+        k = node.lineno - 1
+        line = self.src[k] if 0 <= k < len(self.src) else ""
+        return f'File "{self.file}", line {node.lineno + self.lineno_offset}, in {self.func.func.__name__}:\n{line}\n'
+    ctx.get_pos_info = get_pos_info
 
 
 def cache_dir() -> str:

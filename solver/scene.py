@@ -190,17 +190,33 @@ class PatchLocation:
             _require(all(h > 0 for h in self.half_widths), "patch.half_widths", self.half_widths, "must be positive")
 
 
+def _check_schedule(what: str, schedule, mode: str) -> None:
+    _require(mode in ("ramp", "steps"), f"{what}.schedule_mode", mode, "must be ramp or steps")
+    times = [p[0] for p in schedule]
+    _require(all(len(p) == 2 and _finite(p[0]) and _finite(p[1]) and p[1] >= 0 for p in schedule),
+             f"{what}.schedule", schedule, "must be (time s, mass flow kg/s) pairs with non-negative flows")
+    _require(all(b > a for a, b in zip(times, times[1:])), f"{what}.schedule", times,
+             "times must increase")
+
+
 @dataclass(frozen=True)
 class GasInlet:
-    """A gas inflow with a fixed mass flow, spread uniformly over the patch's faces."""
+    """A gas inflow with a fixed mass flow, spread uniformly over the patch's faces.
+
+    ``schedule``: optional ((time_s, mass_flow_kg_s), ...) replacing ``mass_flow_kg_s`` in
+    time: ``ramp`` interpolates linearly between the points (constant outside), ``steps``
+    holds each value from its time on (``mass_flow_kg_s`` before the first)."""
 
     name: str
     location: PatchLocation
     mass_flow_kg_s: float
     temperature_K: float
     mass_fractions: Mapping[str, float] = field(default_factory=lambda: {"N2": 0.767, "O2": 0.233})
+    schedule: tuple[tuple[float, float], ...] = ()
+    schedule_mode: Literal["ramp", "steps"] = "ramp"
 
     def __post_init__(self):
+        _check_schedule(f"gas_inlets.{self.name}", self.schedule, self.schedule_mode)
         _require(self.mass_flow_kg_s >= 0 and _finite(self.mass_flow_kg_s), f"gas_inlets.{self.name}.mass_flow",
                  self.mass_flow_kg_s, "must be a finite non-negative mass flow in kg/s")
         _require(self.temperature_K > 0, f"gas_inlets.{self.name}.temperature", self.temperature_K, "must be above 0 K")
@@ -230,21 +246,43 @@ class SolidsInlet:
     voidage: float = 0.9
     carrier_gas: str | None = None
     composition: Mapping[str, float] = field(default_factory=dict)
+    schedule: tuple[tuple[float, float], ...] = ()
+    schedule_mode: Literal["ramp", "steps"] = "ramp"
 
     def __post_init__(self):
+        _check_schedule(f"solids_inlets.{self.name}", self.schedule, self.schedule_mode)
         _require(self.mass_flow_kg_s >= 0, f"solids_inlets.{self.name}.mass_flow", self.mass_flow_kg_s, "must be non-negative")
         _require(0 < self.voidage < 1, f"solids_inlets.{self.name}.voidage", self.voidage, "must lie in (0, 1)")
 
 
 @dataclass(frozen=True)
 class SolidsOutlet:
-    """Solids withdrawn from a patch region: at a mass flow, by level control, or freely."""
+    """Solids withdrawn from a patch region: at a mass flow, by level control, or freely;
+    or, ``cyclone_return``, solids that left with the gas there returned at ``return_to``.
+
+    ``target_inventory_kg``: level control's inventory (None: the initial inventory);
+    ``schedule``/``schedule_mode`` as for a gas inlet (mass_flow mode)."""
 
     name: str
     location: PatchLocation
     mode: Literal["free", "mass_flow", "level_control", "cyclone_return"] = "free"
     mass_flow_kg_s: float = 0.0
     return_to: tuple[float, float, float] | None = None
+    target_inventory_kg: float | None = None
+    schedule: tuple[tuple[float, float], ...] = ()
+    schedule_mode: Literal["ramp", "steps"] = "ramp"
+
+    def __post_init__(self):
+        w = f"solids_outlets.{self.name}"
+        _require(self.mode in ("free", "mass_flow", "level_control", "cyclone_return"), f"{w}.mode", self.mode,
+                 "must be free, mass_flow, level_control or cyclone_return")
+        _require(self.mass_flow_kg_s >= 0 and _finite(self.mass_flow_kg_s), f"{w}.mass_flow", self.mass_flow_kg_s,
+                 "must be a finite non-negative mass flow in kg/s")
+        _require(self.mode != "cyclone_return" or self.return_to is not None, f"{w}.return_to", self.return_to,
+                 "is needed for a cyclone return ([x, y, z] in m)")
+        _require(self.target_inventory_kg is None or self.target_inventory_kg > 0, f"{w}.target_inventory",
+                 self.target_inventory_kg, "must be a positive mass in kg")
+        _check_schedule(w, self.schedule, self.schedule_mode)
 
 
 # --------------------------------------------------------------------------- materials
@@ -483,7 +521,9 @@ class Numerics:
     """Time stepping, parcels and output cadence.
 
     Parcels: give ``n_parcels`` (total in the initial bed) or ``parcel_weight`` (real
-    particles per parcel); ``n_parcels`` wins when both are set.
+    particles per parcel); ``n_parcels`` wins when both are set. The parcel store holds
+    ``parcel_capacity`` parcels when given, else ``parcel_capacity_factor`` times the initial
+    bed's plus room for what the solids inlets feed (``solver.parcels.solids_flow``).
     """
 
     end_time_s: float = 1.0
@@ -497,6 +537,7 @@ class Numerics:
     n_parcels: int | None = None
     parcel_weight: float | None = None
     parcel_capacity_factor: float = 1.2
+    parcel_capacity: int | None = None
     sort_interval_steps: int = 50
     averaging_start_s: float | None = None
     output_interval_s: float = 0.05
@@ -514,6 +555,9 @@ class Numerics:
             _require(self.n_parcels >= 1, "numerics.n_parcels", self.n_parcels, "must be >= 1")
         if self.parcel_weight is not None:
             _require(self.parcel_weight >= 1, "numerics.parcel_weight", self.parcel_weight, "must be >= 1 particle")
+        if self.parcel_capacity is not None:
+            _require(self.parcel_capacity >= 16, "numerics.parcel_capacity", self.parcel_capacity,
+                     "must be >= 16 parcels")
 
 
 # --------------------------------------------------------------------------- scene

@@ -52,3 +52,61 @@ def test_effect_inputs_are_checked_before_anything_compiles():
             effects.check_effects(("test_reader",))
     finally:
         effects.REGISTRY.pop("test_reader")
+
+
+EFFECT_MODULES = ("solver.effects", "solver.gas.thermo", "solver.gas.scalar_transport")
+
+
+def _kernels_by_module() -> dict:
+    """Every Taichi kernel the solver defines: name -> the modules whose classes define it."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import solver
+    out = {}
+    for info in pkgutil.walk_packages(solver.__path__, "solver."):
+        mod = importlib.import_module(info.name)
+        for _, cls in inspect.getmembers(mod, inspect.isclass):
+            if cls.__module__ == mod.__name__:
+                for k, v in vars(cls).items():
+                    if getattr(v, "_is_wrapped_kernel", False):
+                        out.setdefault(k, set()).add(mod.__name__)
+    return out
+
+
+def test_kernel_profiler_sees_no_effect_kernel_in_a_cold_scene():
+    """With Taichi's kernel profiler on, three steps of a cold-flow bed launch kernels of the
+    gas and the parcels, and none of heat transfer, species, the gas thermodynamics or the
+    scalar transport (whose kernel names are their own, so that a record names its owner)."""
+    import os
+
+    from taichi.profiler.kernel_profiler import get_default_kernel_profiler
+
+    import solver.runtime
+    owners = _kernels_by_module()
+    effect_kernels = {k for k, mods in owners.items() if any(m.startswith(EFFECT_MODULES) for m in mods)}
+    assert {"_parcel_update", "refresh_eos", "_substep"} <= effect_kernels
+    assert not [k for k in effect_kernels if not all(m.startswith(EFFECT_MODULES) for m in owners[k])]
+    threads = int(os.environ.get("REACTOR_DESIGNER_THREADS", "2"))
+    solver.runtime.reset()
+    solver.runtime.init("cpu", threads=threads, kernel_profiler=True)
+    try:
+        m = Model(small_bed())
+        m.initialize()
+        ti.profiler.clear_kernel_profiler_info()
+        dt = m.dt_s
+        for _ in range(3):
+            dt = m.stable_dt(m.step(dt))
+        prof = get_default_kernel_profiler()
+        prof._update_records()          # the records of every task launched (Taichi 1.7)
+        launched = {r.name for r in prof._traced_records}
+    finally:
+        solver.runtime.reset()
+        solver.runtime.init("cpu", threads=threads)
+
+    def ran(kernel):   # a task's record is named <kernel>_c<id>_...
+        return any(name.startswith(kernel + "_c") for name in launched)
+    cold = [k for k, mods in owners.items() if "solver.solids.mppic" in mods]
+    assert cold and any(ran(k) for k in cold)             # the profiler saw the step's kernels
+    assert not [k for k in effect_kernels if ran(k)]

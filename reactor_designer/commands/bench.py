@@ -22,6 +22,8 @@ def register(app):
         threads: Optional[int] = typer.Option(None, "--threads", help="CPU threads."),
         arch: str = typer.Option("cpu", "--arch", help="cpu or gpu."),
         tolerance: float = typer.Option(1e-8, "--pressure-tolerance", help="Relative tolerance of the pressure solve (box case)."),
+        compare_effects: bool = typer.Option(False, "--compare-effects",
+                                             help="With --plant: each size cold flow and with species + heat_transfer."),
     ) -> None:
         """Throughput of whole solver steps on a closed bubbling bed (about 10 parcels per cell).
 
@@ -37,9 +39,11 @@ def register(app):
             fail("--steps, --repeats must be >= 1 and --warmup >= 0")
         if arch not in ("cpu", "gpu"):
             fail(f"--arch: {arch!r} is not cpu or gpu")
+        if compare_effects and plant is None:
+            fail("--compare-effects: needs --plant (the bubbling box has no gas tables)")
         if plant is not None:
             from ..cli import load_or_fail
             load_or_fail(plant)
         rows = bench(ns, model=model, plant=plant, steps=steps, warmup=warmup, repeats=repeats, arch=arch,
-                     threads=threads, pressure_tolerance=tolerance, echo=typer.echo)
+                     threads=threads, pressure_tolerance=tolerance, echo=typer.echo, compare_effects=compare_effects)
         typer.echo(f"ns_per_parcel_step={rows[-1]['ns_per_parcel_step']:.6g}")

@@ -113,7 +113,7 @@ class HeatTransfer(Effect):
     def after_parcels(self, model, dt):
         n = self.pc.n
         self._temperature_from_enthalpy()
-        self._clear()
+        self._clear_sums()
         if n:
             self._exchange_deposit(n, dt)
         self._gas_update(dt)
@@ -122,13 +122,16 @@ class HeatTransfer(Effect):
         self._temperature_from_enthalpy()
         out = float(self._parcel_sums(n)[3]) if n else 0.0
         wall = float(self._sums[0])
-        self.energy_in_J += self.last_step["gas_in_J"] + max(wall, 0.0)
+        fed = 0.0
+        if model.last_flow is not None:       # parcels the solids inlets injected this step
+            fed = sum(m * c * T for m, c, T in model.last_flow.injected)
+        self.energy_in_J += self.last_step["gas_in_J"] + max(wall, 0.0) + fed
         self.energy_out_J += self.last_step["gas_out_J"] + out + max(-wall, 0.0)
         self.wall_heat_J += wall
-        self.last_step.update(wall_J=wall, parcels_out_J=out)
+        self.last_step.update(wall_J=wall, parcels_out_J=out, parcels_in_J=fed)
 
     @ti.kernel
-    def _clear(self):
+    def _clear_sums(self):
         for I in ti.grouped(self._k_sum):
             self._k_sum[I] = 0.0
             self._kt_sum[I] = 0.0

@@ -85,6 +85,45 @@ class ParcelStore:
         self.n += k
         self.update_cells()
 
+    def append(self, x, v, d, rho, w, scalars=None):
+        """Append parcels during a run (inlets): writes only the new slots, unlike ``add``.
+
+        ``scalars`` as for ``add``. Raises RuntimeError when the capacity is exceeded."""
+        k = len(d)
+        if k == 0:
+            return
+        if self.n + k > self.capacity:
+            raise RuntimeError(f"parcel capacity {self.capacity} exceeded by the solids inlets (need {self.n + k}); "
+                               "set numerics.parcel_capacity higher")
+        self._append_base(self.n, k, np.ascontiguousarray(x, np.float64), np.ascontiguousarray(v, np.float32),
+                          np.ascontiguousarray(d, np.float32), np.ascontiguousarray(rho, np.float32),
+                          np.ascontiguousarray(w, np.float32))
+        scalars = scalars or {}
+        for name, fld in self.scalars.items():
+            vals = np.broadcast_to(np.asarray(scalars.get(name, self._scalar_defaults[name]), np.float32), (k,))
+            self._append_scalar(fld, self.n, k, np.ascontiguousarray(vals))
+        self.n += k
+
+    @ti.kernel
+    def _append_base(self, n0: ti.i32, k: ti.i32, x: ti.types.ndarray(), v: ti.types.ndarray(),
+                     d: ti.types.ndarray(), rho: ti.types.ndarray(), w: ti.types.ndarray()):
+        for j in range(k):
+            p = n0 + j
+            xp = ti.Vector([x[j, 0], x[j, 1], x[j, 2]], dt=f64)
+            self.x[p] = xp
+            self.v[p] = ti.Vector([v[j, 0], v[j, 1], v[j, 2]], dt=f32)
+            self.d[p] = d[j]
+            self.rho[p] = rho[j]
+            self.w[p] = w[j]
+            self.drag_rate[p] = ti.cast(0.0, f32)
+            self.acc[p] = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+            self.cell[p] = self.cell_of(xp)
+
+    @ti.kernel
+    def _append_scalar(self, fld: ti.template(), n0: ti.i32, k: ti.i32, vals: ti.types.ndarray()):
+        for j in range(k):
+            fld[n0 + j] = vals[j]
+
     def to_numpy(self) -> dict:
         n = self.n
         return {"x": self.x.to_numpy()[:n], "v": self.v.to_numpy()[:n], "d": self.d.to_numpy()[:n],

@@ -1,0 +1,1 @@
+"""Solids models on parcels: MP-PIC (``mppic``), its packing solve and close-pack projection."""

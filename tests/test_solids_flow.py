@@ -1,0 +1,154 @@
+"""Solids flowing through: a fed inlet, level control, a cyclone return loop, schedules.
+
+All scenes share one grid and one parcel-store size, so the solver compiles once for them.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from scenes import box_scene
+from solver.model import Model
+from solver.parcels.solids_flow import schedule_mean, schedule_value
+from solver.scene import (GasProperties, InitialBed, Numerics, PatchLocation, Physics, SceneError, SolidsInlet,
+                          SolidsMaterial, SolidsOutlet)
+
+AIR = GasProperties(temperature_K=293.15, viscosity_Pa_s=1.8e-5)
+RHO_AIR = 101325.0 / (AIR.specific_gas_constant * 293.15)
+LX = LY = 0.2
+LZ = 0.8
+SHAPE = (2, 2, 8)
+CAPACITY = 1200          # one store size for every scene here (one compiled kernel set)
+RHO_P = 2500.0
+BED_TOP = 0.2
+N0 = 512
+
+
+def flow_scene(U, d, solids_inlets=(), solids_outlets=(), end_time_s=12.0, gas_schedule=()):
+    """A 0.2 x 0.2 x 0.8 m box, bottom gas inlet at superficial velocity U, top outlet at 1
+    atm, a 0.2 m bed of sand of diameter d at solids fraction 0.5 (10 kg, 512 parcels)."""
+    sc = box_scene((LX, LY, LZ), SHAPE, gas=AIR, inlet_kg_s=RHO_AIR * U * LX * LY, outlet_Pa=101325.0,
+                   materials=(SolidsMaterial("sand", RHO_P, (d,)),),
+                   initial_beds=(InitialBed("sand", 0.0, BED_TOP, 0.5),),
+                   solids_inlets=tuple(solids_inlets), solids_outlets=tuple(solids_outlets),
+                   physics=Physics(gravity=(0.0, 0.0, -9.80665)),
+                   numerics=Numerics(n_parcels=N0, dt_initial_s=1e-4, dt_max_s=1e-2, end_time_s=end_time_s,
+                                     parcel_capacity=CAPACITY))
+    if gas_schedule:
+        from dataclasses import replace
+        sc = replace(sc, gas_inlets=(replace(sc.gas_inlets[0], schedule=tuple(gas_schedule)),))
+    return sc
+
+
+def side_feed(kg_s, schedule=(), mode="ramp"):
+    """A feed port on the -x wall at z = 0.6 m (one face)."""
+    return SolidsInlet("feed", PatchLocation(0, -1, (0.0, 0.05, 0.65), "rect", half_widths=(0.04, 0.04)), "sand",
+                       kg_s, 293.15, schedule=tuple(schedule), schedule_mode=mode)
+
+
+def run(model, t_end, on_step=None):
+    dt = model.scene.numerics.dt_initial_s
+    while model.time_s < t_end - 1e-12:
+        r = model.step(min(dt, t_end - model.time_s))
+        assert r.finite
+        if on_step:
+            on_step(model, r)
+        dt = model.stable_dt(r)
+
+
+def test_schedule_ramp_and_steps_values():
+    """A ramp interpolates linearly and holds its end values; steps hold each value from its time on."""
+    ramp = ((1.0, 0.0), (3.0, 2.0))
+    assert [schedule_value(ramp, "ramp", t, 9.0) for t in (0.0, 1.0, 2.0, 2.5, 3.0, 5.0)] == \
+        pytest.approx([0.0, 0.0, 1.0, 1.5, 2.0, 2.0])
+    steps = ((1.0, 0.5), (3.0, 2.0))
+    assert [schedule_value(steps, "steps", t, 9.0) for t in (0.0, 0.999, 1.0, 2.9, 3.0, 7.0)] == \
+        pytest.approx([9.0, 9.0, 0.5, 0.5, 2.0, 2.0])
+    assert schedule_value((), "ramp", 4.0, 1.25) == 1.25
+    # the mean over an interval is the schedule's integral over it / its length
+    assert schedule_mean(ramp, "ramp", 0.0, 4.0, 9.0) == pytest.approx((0.5 * 2.0 * 2.0 + 2.0) / 4.0)
+    assert schedule_mean(steps, "steps", 0.5, 3.5, 9.0) == pytest.approx((9.0 * 0.5 + 0.5 * 2.0 + 2.0 * 0.5) / 3.0)
+
+
+def test_solids_inlet_feeds_the_set_mass_within_one_parcel():
+    """A solids inlet at 1 kg/s for 10 s (steps schedule: 1 kg/s from 0, 0 from 10 s) puts in
+    10 kg within one parcel's mass, and nothing after 10 s; every fed parcel stays in the
+    closed-bottom bed, so the inventory grows by exactly what was fed."""
+    sc = flow_scene(0.02, 300e-6, solids_inlets=(side_feed(1.0, ((0.0, 1.0), (10.0, 0.0)), "steps"),))
+    m = Model(sc)
+    m.initialize()
+    inv0 = m.parcels.mass_kg()
+    m_parcel = inv0 / m.parcels.n
+    fed = []
+    run(m, 10.0, on_step=lambda mm, r: fed.append(r.solids_in_kg))
+    assert sum(fed) == pytest.approx(m.solids_in_kg, rel=1e-12)
+    assert abs(m.solids_in_kg - 10.0) <= m_parcel
+    at_10 = m.solids_in_kg
+    run(m, 12.0)
+    assert m.solids_in_kg == at_10                        # the schedule stopped the feed at 10 s
+    assert m.solids_out_kg == 0.0
+    assert m.parcels.mass_kg() == pytest.approx(inv0 + m.solids_in_kg, rel=1e-6)
+    x = m.parcels.to_numpy()["x"]
+    assert np.all((x[:, 2] > 0) & (x[:, 2] < 0.5))      # they fell onto the bed
+
+
+def test_level_control_holds_the_inventory_within_2_percent():
+    """1 kg/s fed on top of a 10 kg bed for 12 s (12 kg, more than the bed) with a
+    level-control withdrawal at the bottom: the inventory stays within 2 % of its initial
+    value at every step, what was withdrawn equals what was fed to that accuracy, and the
+    solids ledger (initial + in - out = inventory) closes to round-off."""
+    draw = SolidsOutlet("drain", PatchLocation(2, -1, (LX / 2, LY / 2, 0.0), "all"), mode="level_control")
+    sc = flow_scene(0.02, 300e-6, solids_inlets=(side_feed(1.0),), solids_outlets=(draw,))
+    m = Model(sc)
+    m.initialize()
+    inv0 = m.parcels.mass_kg()
+    worst = [0.0]
+
+    def watch(mm, r):
+        worst[0] = max(worst[0], abs(mm.parcels.mass_kg() - inv0) / inv0)
+    run(m, 12.0, on_step=watch)
+    assert m.solids_in_kg == pytest.approx(12.0, abs=inv0 / N0)
+    assert worst[0] < 0.02
+    assert m.solids_flow.withdrawn_kg == pytest.approx(m.solids_in_kg, rel=0.02 * inv0 / 12.0)
+    assert inv0 + m.solids_in_kg - m.solids_out_kg == pytest.approx(m.parcels.mass_kg(), rel=1e-6)
+
+
+def test_cyclone_return_keeps_a_closed_loop_solids_mass_constant():
+    """60 um sand blown at 1.5 m/s (terminal velocity 0.27 m/s) leaves through the top
+    outlet; the cyclone return there puts every parcel back at z = 0.15 m. The gas carries
+    out more than the whole inventory within 2 s, yet the vessel's solids mass and parcel
+    count stay exactly constant (the net solids out is zero). The gas inlet ramps from 0.5
+    to 1.5 m/s over the first 0.5 s: the gas ledger takes in the ramp's integral (whatever the
+    steps)."""
+    U = 1.5
+    ret = SolidsOutlet("cyclone", PatchLocation(2, 1, (LX / 2, LY / 2, LZ), "all"), mode="cyclone_return",
+                       return_to=(LX / 2, LY / 2, 0.15))
+    m_dot = RHO_AIR * U * LX * LY
+    sc = flow_scene(U, 60e-6, solids_outlets=(ret,), gas_schedule=((0.0, m_dot / 3.0), (0.5, m_dot)))
+    m = Model(sc)
+    m.initialize()
+    inv0, n0 = m.parcels.mass_kg(), m.parcels.n
+    gas_in = [0.0]
+
+    def watch(mm, r):
+        gas_in[0] += r.gas_inflow_kg
+    run(m, 2.0, on_step=watch)
+    ramp_mass = m_dot * (0.5 * (1 / 3 + 1) * 0.5 + 1.5)
+    assert gas_in[0] == pytest.approx(ramp_mass, rel=1e-9)
+    assert m.cyclone_kg > inv0                           # the loop really circulates
+    assert m.parcels.n == n0
+    assert abs(m.solids_out_kg) < 1e-12 * m.cyclone_kg     # net out: round-off of the sums
+    assert m.parcels.mass_kg() == pytest.approx(inv0, rel=1e-12)
+
+
+def test_cyclone_return_needs_a_return_point():
+    with pytest.raises(SceneError, match="return_to"):
+        SolidsOutlet("cyclone", PatchLocation(2, 1, (0.1, 0.1, 0.8), "all"), mode="cyclone_return")
+
+
+def test_parcel_capacity_below_the_initial_bed_is_refused():
+    from dataclasses import replace
+    sc = flow_scene(0.02, 300e-6)
+    sc = replace(sc, numerics=replace(sc.numerics, parcel_capacity=100))
+    with pytest.raises(SceneError, match="numerics.parcel_capacity"):
+        Model(sc)
