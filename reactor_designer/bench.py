@@ -87,6 +87,9 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
     for _ in range(warmup):
         r = model.step(dt)
         dt = model.stable_dt(r)
+    if warmup:
+        # the periodic sort (every sort_interval_steps) compiles at its first call: not in a timing
+        model.parcels.compact_and_sort()
     warm_s = time.perf_counter() - t0
     per = []
     iters = []

@@ -152,3 +152,25 @@ def test_parcel_capacity_below_the_initial_bed_is_refused():
     sc = replace(sc, numerics=replace(sc.numerics, parcel_capacity=100))
     with pytest.raises(SceneError, match="numerics.parcel_capacity"):
         Model(sc)
+
+
+def test_solids_flow_resumes_from_its_saved_state():
+    """A model restarted from another's state at 1 s (feed owed, withdrawal target, random
+    stream) feeds and withdraws the same parcels to 1.5 s as the one that ran on."""
+    draw = SolidsOutlet("drain", PatchLocation(2, -1, (LX / 2, LY / 2, 0.0), "all"), mode="level_control",
+                        target_inventory_kg=9.5)
+    sc = flow_scene(0.02, 300e-6, solids_inlets=(side_feed(0.7),), solids_outlets=(draw,))
+    a = Model(sc)
+    a.initialize()
+    run(a, 1.0)
+    st = a.state()
+    run(a, 1.5)
+    b = Model(sc)
+    b.initialize()
+    b.load_state(st)
+    assert b.time_s == pytest.approx(1.0)
+    run(b, 1.5)
+    assert b.solids_in_kg == a.solids_in_kg and b.solids_flow.withdrawn_kg == pytest.approx(a.solids_flow.withdrawn_kg)
+    assert b.parcels.n == a.parcels.n
+    np.testing.assert_allclose(np.sort(b.parcels.to_numpy()["x"][:, 2]), np.sort(a.parcels.to_numpy()["x"][:, 2]),
+                               atol=1e-6)

@@ -324,7 +324,8 @@ class SolidsFlow:
     def state(self) -> dict:
         owed = np.array([p.owed_kg for p in (*self.inlets, *self.withdrawals)])
         return {"owed_kg": owed, "totals_kg": np.array([self.injected_kg, self.withdrawn_kg, self.returned_kg]),
-                "targets_kg": np.array([self.target_kg.get(p.spec.name, np.nan) for p in self.withdrawals])}
+                "targets_kg": np.array([self.target_kg.get(p.spec.name, np.nan) for p in self.withdrawals]),
+                "rng": _rng_words(self.rng)}
 
     def load_state(self, st: dict):
         for p, v in zip((*self.inlets, *self.withdrawals), st.get("owed_kg", [])):
@@ -334,6 +335,24 @@ class SolidsFlow:
         for p, v in zip(self.withdrawals, st.get("targets_kg", [])):
             if np.isfinite(v):
                 self.target_kg[p.spec.name] = float(v)
+        if "rng" in st:          # a resumed run draws the same positions as an uninterrupted one
+            _set_rng_words(self.rng, st["rng"])
+
+
+_MASK64 = (1 << 64) - 1
+
+
+def _rng_words(rng) -> np.ndarray:
+    """A PCG64 generator's state as six uint64 words (checkpoints hold arrays, not objects)."""
+    st = rng.bit_generator.state
+    a, c = st["state"]["state"], st["state"]["inc"]
+    return np.array([a >> 64, a & _MASK64, c >> 64, c & _MASK64, st["has_uint32"], st["uinteger"]], dtype=np.uint64)
+
+
+def _set_rng_words(rng, words) -> None:
+    w = [int(x) for x in np.asarray(words, dtype=np.uint64)]
+    rng.bit_generator.state = {"bit_generator": "PCG64", "state": {"state": (w[0] << 64) | w[1], "inc": (w[2] << 64) | w[3]},
+                               "has_uint32": w[4], "uinteger": w[5]}
 
 
 @dataclass
