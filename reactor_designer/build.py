@@ -241,7 +241,7 @@ def _scene_parts(plant):
         b = plant.initial_bed
         z0, z1 = bed_span(plant)
         beds = (sc.InitialBed(material=b.material, z_bottom_m=z0, z_top_m=z1, solids_fraction=b.solids_fraction,
-                              temperature_K=b.temperature, placement=b.placement),)
+                              temperature_K=b.temperature, placement=b.placement, mass_kg=b.mass),)
     ph = plant.physics
     mp = ph.mppic
     physics = sc.Physics(

@@ -12,7 +12,7 @@ import numpy as np
 
 from .results import open_results, read_meta, read_series
 
-__all__ = ["batch_means_half_width", "summarize", "aggregate_replicates", "HEADLINE"]
+__all__ = ["batch_means_half_width", "dominant_frequency_Hz", "summarize", "aggregate_replicates", "HEADLINE"]
 
 HEADLINE = ("pressure_drop_Pa", "pressure_drop_rows_Pa", "bed_height_m", "solids_inventory_kg")
 N_BATCHES = 10
@@ -37,6 +37,37 @@ def batch_means_half_width(x, n_batches: int = N_BATCHES) -> float | None:
     m = (len(x) // b) * b
     means = x[len(x) - m:].reshape(b, -1).mean(axis=1)
     return float(_t95(b - 1) * means.std(ddof=1) / math.sqrt(b))
+
+
+def dominant_frequency_Hz(t, x) -> float | None:
+    """Frequency of the highest peak of a series' periodogram (Hz; None if too short).
+
+    The series (uniform sample times ``t``) is detrended (its mean and linear drift removed)
+    and Hann-windowed; the peak is refined by a parabola through the three highest bins of the
+    log-spectrum, so a sine comes out within a fraction of the bin width 1/T. Bubbling-bed
+    pressure fluctuations peak at about 1-5 Hz (the bubble eruption frequency); resolving f
+    needs samples at least 2 f apart and a window of several periods."""
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    ok = np.isfinite(x)
+    t, x = t[ok], x[ok]
+    if len(x) < 8:
+        return None
+    dt = float(np.median(np.diff(t)))
+    if not dt > 0:
+        return None
+    x = x - np.polyval(np.polyfit(t, x, 1), t)
+    spec = np.abs(np.fft.rfft(x * np.hanning(len(x)))) ** 2
+    freq = np.fft.rfftfreq(len(x), dt)
+    spec[0] = 0.0
+    k = int(np.argmax(spec))
+    if spec[k] <= 0:
+        return None
+    if 0 < k < len(spec) - 1 and spec[k - 1] > 0 and spec[k + 1] > 0:
+        a, b, c = np.log(spec[k - 1]), np.log(spec[k]), np.log(spec[k + 1])
+        shift = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) != 0 else 0.0
+        return float(freq[k] + shift * (freq[1] - freq[0]))
+    return float(freq[k])
 
 
 def _f(x) -> float:
@@ -115,6 +146,7 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
     for q in HEADLINE:
         out[q] = _f(np.mean(s[q][win]))
     out["pressure_drop_std_Pa"] = _f(np.std(s["pressure_drop_Pa"][win], ddof=1)) if win.sum() > 1 else 0.0
+    out["pressure_drop_dominant_frequency_Hz"] = dominant_frequency_Hz(t[win], s["pressure_drop_Pa"][win])
     with open_results(results_path) as f:
         axial = f["series/axial_solids_fraction"]
         axial.refresh()
@@ -134,7 +166,9 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
         # solids the gas carried out (the cyclones' loading), returned or not
         out["cyclone_loading_kg_s"] = _f(float(np.sum(s["cyclone_loading_kg"][win])) / span)
     if "solids_in_kg" in s and span > 0:
-        out["solids_feed_kg_s"] = _f(float(np.sum(s["solids_in_kg"][win])) / span)
+        out["solids_feed_kg_s"] = feed = _f(float(np.sum(s["solids_in_kg"][win])) / span)
+        # mean residence time of the solids fed: inventory over throughput
+        out["solids_residence_time_s"] = _f(float(np.mean(inv[win])) / feed) if feed > 0 else None
     if "energy_content_J" in s and np.isfinite(s["energy_content_J"][last]):
         out["energy_balance"] = _energy_balance(s, before, last)
         out["gas_temperature_K"] = _f(np.mean(s["gas_temperature_K"][win]))

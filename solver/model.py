@@ -70,8 +70,8 @@ class Model:
             raise SceneError(f"physics.drag.model: {scene.physics.drag.model!r} is not one of {', '.join(drag.MODELS)}")
         self.geometry = build_geometry(scene)
         num = scene.numerics
-        self.gas = GasFields(scene, self.geometry)
-        self.gas_solver = GasSolver(self.gas, num.pressure_tolerance, num.max_pressure_iterations, "mg")
+        # the initial bed and the parcel store's size first: a refused scene allocates nothing
+        # (a field left allocated shifts every later field's id, and Taichi's cache keys with it)
         self.rng = np.random.default_rng(num.seed)
         self._seed = seed_initial_beds(scene, self.geometry, self.rng)
         n0 = 0 if self._seed is None else len(self._seed["d"])
@@ -84,6 +84,8 @@ class Model:
                 raise SceneError(f"numerics.parcel_capacity: {num.parcel_capacity} is below the initial bed's "
                                  f"{n0} parcels")
             capacity = num.parcel_capacity
+        self.gas = GasFields(scene, self.geometry)
+        self.gas_solver = GasSolver(self.gas, num.pressure_tolerance, num.max_pressure_iterations, "mg")
         self.parcels = ParcelStore(capacity, scene.grid.shape, scene.grid.origin, scene.grid.cell_size)
         self.interphase = Interphase(self.gas, self.parcels,
                                      mean_velocity_field=scene.physics.mppic.stress_treatment == "snider")

@@ -323,7 +323,11 @@ class SolidsMaterial:
 
 @dataclass(frozen=True)
 class InitialBed:
-    """Initial solids: ``material`` filling the vessel between two heights at ``solids_fraction``."""
+    """Initial solids: ``material`` filling the vessel between two heights at ``solids_fraction``.
+
+    ``mass_kg``: when given, the bed holds exactly this mass (the solids fraction is then
+    that mass over the solver's gas-cell volume between the heights, which the stair-step
+    vessel makes differ from the plant's smooth one)."""
 
     material: str
     z_bottom_m: float
@@ -331,10 +335,13 @@ class InitialBed:
     solids_fraction: float
     temperature_K: float = 300.0
     placement: Literal["lattice", "random"] = "lattice"
+    mass_kg: float | None = None
 
     def __post_init__(self):
         _require(self.z_top_m > self.z_bottom_m, "initial_bed.height", self.z_top_m - self.z_bottom_m, "must be positive")
         _require(0 < self.solids_fraction < 1, "initial_bed.solids_fraction", self.solids_fraction, "must lie in (0, 1)")
+        _require(self.mass_kg is None or (self.mass_kg > 0 and _finite(self.mass_kg)), "initial_bed.mass",
+                 self.mass_kg, "must be a positive mass in kg")
 
 
 # --------------------------------------------------------------------------- physics

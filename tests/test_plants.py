@@ -124,3 +124,23 @@ def test_demo_is_a_small_bubbling_bed_of_geldart_b_powder():
     assert 20_000 <= p.numerics.n_parcels <= 40_000
     assert p.numerics.end_time == pytest.approx(2.0) and p.numerics.averaging_start == pytest.approx(1.0)
     assert 0.55 <= p.initial_bed.solids_fraction <= 0.58
+
+
+def test_fcc_bed_given_by_mass_seeds_exactly_13_5_t_on_a_coarse_grid():
+    """The regenerator's bed is given as 13.5 t: the parcels seeded on the stair-step vessel
+    of 0.25 m cells hold that mass (not the solids fraction times the gas cells' volume)."""
+    import numpy as np
+
+    from solver.grid import build_geometry
+    from solver.parcels.seeding import bed_volume_m3, seed_initial_beds
+    scene = rd.build_scene(rd.load_plant("fcc_regenerator_industrial",
+                                         {"numerics.cell_size": "0.25 m", "numerics.n_parcels": 4000,
+                                          "physics.solids_model": "mppic", "physics.effects": []}))
+    geometry = build_geometry(scene)
+    seed = seed_initial_beds(scene, geometry, np.random.default_rng(0))
+    bed = scene.initial_beds[0]
+    parcels_kg = float(np.sum(seed["w"] * seed["rho"] * math.pi / 6.0 * seed["d"] ** 3))
+    assert parcels_kg == pytest.approx(13500.0, rel=1e-9)
+    # the stair-step vessel's volume there differs from the smooth one's: a fraction-based
+    # seed would have missed the given mass
+    assert abs(bed.solids_fraction * bed_volume_m3(geometry, bed) * 1500.0 - 13500.0) > 100.0

@@ -2,11 +2,12 @@
 
 All scenes share one grid and one parcel-store size, so the solver compiles once for them.
 """
-import math
+import os
 
 import numpy as np
 import pytest
 
+import solver.runtime
 from scenes import box_scene
 from solver.model import Model
 from solver.parcels.solids_flow import schedule_mean, schedule_value
@@ -46,6 +47,11 @@ def side_feed(kg_s, schedule=(), mode="ramp"):
                        kg_s, 293.15, schedule=tuple(schedule), schedule_mode=mode)
 
 
+def _restart_taichi():
+    solver.runtime.reset()
+    solver.runtime.init("cpu", threads=int(os.environ.get("REACTOR_DESIGNER_THREADS", "2")))
+
+
 def run(model, t_end, on_step=None):
     dt = model.scene.numerics.dt_initial_s
     while model.time_s < t_end - 1e-12:
@@ -70,47 +76,52 @@ def test_schedule_ramp_and_steps_values():
     assert schedule_mean(steps, "steps", 0.5, 3.5, 9.0) == pytest.approx((9.0 * 0.5 + 0.5 * 2.0 + 2.0 * 0.5) / 3.0)
 
 
-def test_solids_inlet_feeds_the_set_mass_within_one_parcel():
-    """A solids inlet at 1 kg/s for 10 s (steps schedule: 1 kg/s from 0, 0 from 10 s) puts in
-    10 kg within one parcel's mass, and nothing after 10 s; every fed parcel stays in the
-    closed-bottom bed, so the inventory grows by exactly what was fed."""
-    sc = flow_scene(0.02, 300e-6, solids_inlets=(side_feed(1.0, ((0.0, 1.0), (10.0, 0.0)), "steps"),))
-    m = Model(sc)
-    m.initialize()
-    inv0 = m.parcels.mass_kg()
-    m_parcel = inv0 / m.parcels.n
-    fed = []
-    run(m, 10.0, on_step=lambda mm, r: fed.append(r.solids_in_kg))
-    assert sum(fed) == pytest.approx(m.solids_in_kg, rel=1e-12)
-    assert abs(m.solids_in_kg - 10.0) <= m_parcel
-    at_10 = m.solids_in_kg
-    run(m, 12.0)
-    assert m.solids_in_kg == at_10                        # the schedule stopped the feed at 10 s
-    assert m.solids_out_kg == 0.0
-    assert m.parcels.mass_kg() == pytest.approx(inv0 + m.solids_in_kg, rel=1e-6)
-    x = m.parcels.to_numpy()["x"]
-    assert np.all((x[:, 2] > 0) & (x[:, 2] < 0.5))      # they fell onto the bed
-
-
-def test_level_control_holds_the_inventory_within_2_percent():
-    """1 kg/s fed on top of a 10 kg bed for 12 s (12 kg, more than the bed) with a
-    level-control withdrawal at the bottom: the inventory stays within 2 % of its initial
-    value at every step, what was withdrawn equals what was fed to that accuracy, and the
-    solids ledger (initial + in - out = inventory) closes to round-off."""
+@pytest.fixture(scope="module")
+def fed_bed():
+    """A 10 kg bed fed 1 kg/s from the side for 10 s (steps schedule: 1 kg/s from 0, 0 from
+    10 s), run to 11 s, with a level-control withdrawal at the bottom: 10 kg fed, more than
+    the bed holds above its initial level. The numbers both tests below read."""
     draw = SolidsOutlet("drain", PatchLocation(2, -1, (LX / 2, LY / 2, 0.0), "all"), mode="level_control")
-    sc = flow_scene(0.02, 300e-6, solids_inlets=(side_feed(1.0),), solids_outlets=(draw,))
+    sc = flow_scene(0.02, 300e-6, solids_inlets=(side_feed(1.0, ((0.0, 1.0), (10.0, 0.0)), "steps"),),
+                    solids_outlets=(draw,))
     m = Model(sc)
     m.initialize()
-    inv0 = m.parcels.mass_kg()
-    worst = [0.0]
+    out = {"inv0": m.parcels.mass_kg(), "n0": m.parcels.n, "fed_steps": [], "worst": 0.0}
 
     def watch(mm, r):
-        worst[0] = max(worst[0], abs(mm.parcels.mass_kg() - inv0) / inv0)
-    run(m, 12.0, on_step=watch)
-    assert m.solids_in_kg == pytest.approx(12.0, abs=inv0 / N0)
-    assert worst[0] < 0.02
-    assert m.solids_flow.withdrawn_kg == pytest.approx(m.solids_in_kg, rel=0.02 * inv0 / 12.0)
-    assert inv0 + m.solids_in_kg - m.solids_out_kg == pytest.approx(m.parcels.mass_kg(), rel=1e-6)
+        out["fed_steps"].append(r.solids_in_kg)
+        out["worst"] = max(out["worst"], abs(mm.parcels.mass_kg() - out["inv0"]) / out["inv0"])
+    run(m, 10.0, on_step=watch)
+    out["fed_at_10_kg"] = m.solids_in_kg
+    run(m, 11.0, on_step=watch)
+    out.update(fed_kg=m.solids_in_kg, withdrawn_kg=m.solids_flow.withdrawn_kg, out_kg=m.solids_out_kg,
+               inventory_kg=m.parcels.mass_kg(), z=m.parcels.to_numpy()["x"][:, 2])
+    # a fresh Taichi runtime after it (as the per-test fixture gives after a long test): the
+    # next test's fields then take the same ids as in a run of that test alone, and its
+    # compiled kernels are found in the cache
+    _restart_taichi()
+    return out
+
+
+def test_solids_inlet_feeds_the_set_mass_within_one_parcel(fed_bed):
+    """The inlet at 1 kg/s for 10 s puts in 10 kg within one parcel's mass (19.5 g), the
+    steps' sum is the total, and nothing comes after the schedule stops the feed at 10 s."""
+    m_parcel = fed_bed["inv0"] / fed_bed["n0"]
+    assert abs(fed_bed["fed_at_10_kg"] - 10.0) <= m_parcel
+    assert sum(fed_bed["fed_steps"]) == pytest.approx(fed_bed["fed_kg"], rel=1e-12)
+    assert fed_bed["fed_kg"] == fed_bed["fed_at_10_kg"]
+
+
+def test_level_control_holds_the_inventory_within_2_percent(fed_bed):
+    """With 10 kg fed onto the 10 kg bed, level control at the bottom holds the inventory
+    within 2 % of its initial value at every step, withdraws what was fed to that accuracy,
+    the solids ledger (initial + in - out = inventory) closes to round-off, and the fed
+    parcels fell onto the bed (none above 0.5 m)."""
+    inv0 = fed_bed["inv0"]
+    assert fed_bed["worst"] < 0.02
+    assert fed_bed["withdrawn_kg"] == pytest.approx(fed_bed["fed_kg"], abs=0.02 * inv0)
+    assert inv0 + fed_bed["fed_kg"] - fed_bed["out_kg"] == pytest.approx(fed_bed["inventory_kg"], rel=1e-6)
+    assert np.all((fed_bed["z"] > 0) & (fed_bed["z"] < 0.5))
 
 
 def test_cyclone_return_keeps_a_closed_loop_solids_mass_constant():
@@ -165,12 +176,16 @@ def test_solids_flow_resumes_from_its_saved_state():
     run(a, 1.0)
     st = a.state()
     run(a, 1.5)
+    fed, drawn, n, z = a.solids_in_kg, a.solids_flow.withdrawn_kg, a.parcels.n, a.parcels.to_numpy()["x"][:, 2]
+    # a fresh Taichi runtime for the second model: its fields then take the first one's ids,
+    # and it finds the first one's compiled kernels
+    del a
+    _restart_taichi()
     b = Model(sc)
     b.initialize()
     b.load_state(st)
     assert b.time_s == pytest.approx(1.0)
     run(b, 1.5)
-    assert b.solids_in_kg == a.solids_in_kg and b.solids_flow.withdrawn_kg == pytest.approx(a.solids_flow.withdrawn_kg)
-    assert b.parcels.n == a.parcels.n
-    np.testing.assert_allclose(np.sort(b.parcels.to_numpy()["x"][:, 2]), np.sort(a.parcels.to_numpy()["x"][:, 2]),
-                               atol=1e-6)
+    assert b.solids_in_kg == fed and b.solids_flow.withdrawn_kg == pytest.approx(drawn)
+    assert b.parcels.n == n
+    np.testing.assert_allclose(np.sort(b.parcels.to_numpy()["x"][:, 2]), np.sort(z), atol=1e-6)

@@ -2,7 +2,9 @@
 
 Mass: a bed of solids fraction eps_s between two heights holds eps_s * V * rho_p, V being the
 volume of the solver's gas cells in that height range (the stair-step vessel the solver
-sees, partial top layer included), so the deposited solids fraction equals eps_s.
+sees, partial top layer included), so the deposited solids fraction equals eps_s; a bed
+given by its mass (``InitialBed.mass_kg``) holds exactly that mass, at the solids fraction
+M / (V rho_p).
 
 Sizes: every parcel carries the same mass M / N, and parcels are split between size classes
 in proportion to the classes' mass fractions (largest remainder), so the plant's mass
@@ -29,12 +31,24 @@ def bed_volume_m3(geometry, bed) -> float:
     return float((per_layer * frac_z).sum())
 
 
+def bed_mass_kg(geometry, bed, material) -> float:
+    """The bed's solids mass on this grid: its ``mass_kg``, else eps_s V rho_p."""
+    if bed.mass_kg is not None:
+        return float(bed.mass_kg)
+    return bed.solids_fraction * bed_volume_m3(geometry, bed) * material.density_kg_m3
+
+
 def seed_bed(geometry, bed, material, n_parcels=None, parcel_weight=None, rng=None, jitter=0.3):
     """Positions, velocities, diameters, densities and weights of one initial bed."""
     rng = rng or np.random.default_rng(0)
     g = geometry.grid
     volume = bed_volume_m3(geometry, bed)
-    mass = bed.solids_fraction * volume * material.density_kg_m3
+    mass = bed_mass_kg(geometry, bed, material)
+    if bed.mass_kg is not None and volume > 0 and mass / (volume * material.density_kg_m3) > 0.74:
+        raise ValueError(f"initial_bed.mass: {mass:g} kg needs a solids fraction of "
+                         f"{mass / (volume * material.density_kg_m3):.3f} in the {volume:.4g} m^3 of gas cells "
+                         f"between {bed.z_bottom_m:g} and {bed.z_top_m:g} m at this cell size (at most 0.74): "
+                         "refine the grid or lower the mass")
     d = np.asarray(material.diameters_m, float)
     f = np.asarray(material.mass_fractions, float)
     m_particle = material.density_kg_m3 * math.pi / 6.0 * d ** 3
@@ -98,7 +112,7 @@ def seed_initial_beds(scene, geometry, rng):
     beds = scene.initial_beds
     if not beds:
         return None
-    masses = [b.solids_fraction * bed_volume_m3(geometry, b) * scene.material(b.material).density_kg_m3 for b in beds]
+    masses = [bed_mass_kg(geometry, b, scene.material(b.material)) for b in beds]
     total = sum(masses)
     out = []
     for b, m in zip(beds, masses):
