@@ -77,8 +77,12 @@ def _short_source_positions(on: bool) -> None:
     building a model (measured with py-spy on the solids-flow test scene, warm cache). With
     ``on``, the position is file, line, function and the source line (what an error message
     needs); ``debug=True`` keeps Taichi's full hint."""
-    from taichi.lang.ast import ast_transformer_utils as atu
-    ctx = atu.ASTTransformerContext
+    try:
+        from taichi.lang.ast import ast_transformer_utils as atu
+        ctx = atu.ASTTransformerContext
+        ctx.get_pos_info
+    except (ImportError, AttributeError):    # another Taichi version: leave its front end as it is
+        return
     if "_full_get_pos_info" not in _state:
         _state["_full_get_pos_info"] = ctx.get_pos_info
     if not on:
