@@ -48,3 +48,16 @@ def column_scene(nz, h, inlets, gas, materials=(), initial_beds=(), effects=("he
                  outlets=(GasOutlet("top", PatchLocation(2, 1, (w / 2, w / 2, L)), 101325.0),),
                  materials=materials, initial_beds=initial_beds,
                  physics=Physics(effects=tuple(effects), gravity=gravity), numerics=numerics or Numerics())
+
+
+def run(model, t_end, on_step=None):
+    """Step a model to ``t_end`` at its stable time step (from ``dt_initial_s``), each step
+    finite; ``on_step(model, report)`` after each."""
+    dt = model.scene.numerics.dt_initial_s
+    while model.time_s < t_end - 1e-12:
+        r = model.step(min(dt, t_end - model.time_s))
+        assert r.finite
+        if on_step:
+            on_step(model, r)
+        dt = model.stable_dt(r)
+    return model

@@ -6,24 +6,13 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from scenes import box_scene
+from scenes import box_scene, run
 from solver import drag
 from solver.model import Model
 from solver.scene import DragSpec, GasProperties, InitialBed, MPPICParams, Numerics, Physics, SolidsMaterial
 
 G = 9.80665
 AIR = GasProperties(temperature_K=293.15, viscosity_Pa_s=1.8e-5)
-
-
-def run(model, t_end, on_step=None):
-    dt = model.scene.numerics.dt_initial_s
-    while model.time_s < t_end - 1e-12:
-        r = model.step(min(dt, t_end - model.time_s))
-        assert r.finite
-        if on_step:
-            on_step(model, r)
-        dt = model.stable_dt(r)
-    return model
 
 
 def test_single_parcel_terminal_velocity():

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import solver.runtime
-from scenes import box_scene
+from scenes import box_scene, run
 from solver.model import Model
 from solver.parcels.solids_flow import schedule_mean, schedule_value
 from solver.scene import (GasProperties, InitialBed, Numerics, PatchLocation, Physics, SceneError, SolidsInlet,
@@ -50,16 +50,6 @@ def side_feed(kg_s, schedule=(), mode="ramp"):
 def _restart_taichi():
     solver.runtime.reset()
     solver.runtime.init("cpu", threads=int(os.environ.get("REACTOR_DESIGNER_THREADS", "2")))
-
-
-def run(model, t_end, on_step=None):
-    dt = model.scene.numerics.dt_initial_s
-    while model.time_s < t_end - 1e-12:
-        r = model.step(min(dt, t_end - model.time_s))
-        assert r.finite
-        if on_step:
-            on_step(model, r)
-        dt = model.stable_dt(r)
 
 
 def test_schedule_ramp_and_steps_values():

@@ -22,7 +22,8 @@ outlet, carry ``cell = -1`` until the step's compaction.
   solids the gas carries out are counted as cyclone loading and kept in the loop.
 
 Host-side work is per step and proportional to the parcels' count (one read of the cell
-index per step for a withdrawal or a return); a scene with none of these builds nothing.
+index, diameter, weight and density per step for a withdrawal or a return); a scene with
+none of these builds nothing.
 """
 
 import math
@@ -135,7 +136,6 @@ class SolidsFlow:
         self.injected_kg = 0.0
         self.withdrawn_kg = 0.0
         self.returned_kg = 0.0
-        self.last = StepFlow()
 
     # ------------------------------------------------------------------ set-up
     def _port(self, spec, what):
@@ -166,11 +166,11 @@ class SolidsFlow:
         """Returns, then withdrawals, then inlets, for the step just taken (ending at t + dt)."""
         out = StepFlow()
         if self.returns or self.withdrawals:
-            cell = self._cells()
+            cell, mass = self._cells(), self._masses()     # one read of the parcels a step
         if self.returns:
-            out.returned_kg, out.returned_n = self._return(cell)
+            out.returned_kg, out.returned_n = self._return(cell, mass)
         if self.withdrawals:
-            out.withdrawn_kg, out.withdrawn_n = self._withdraw(cell, t + dt, dt)
+            out.withdrawn_kg, out.withdrawn_n = self._withdraw(cell, mass, t + dt, dt)
         for port in self.inlets:
             kg, n, hin = self._inject(port, t + dt, dt)
             out.injected_kg += kg
@@ -179,7 +179,6 @@ class SolidsFlow:
         self.injected_kg += out.injected_kg
         self.withdrawn_kg += out.withdrawn_kg
         self.returned_kg += out.returned_kg
-        self.last = out
         return out
 
     @ti.kernel
@@ -197,14 +196,16 @@ class SolidsFlow:
         self._cells_kernel(n)
         return self._cell.to_numpy()[:n]
 
-    def _masses(self, idx) -> np.ndarray:
-        """Parcel masses in f64 from the f32 fields, as the solver's own mass sums take them."""
-        d = self.pc.d.to_numpy()[idx].astype(np.float64)
-        w = self.pc.w.to_numpy()[idx].astype(np.float64)
-        rho = self.pc.rho.to_numpy()[idx].astype(np.float64)
+    def _masses(self) -> np.ndarray:
+        """Masses of the parcels below n in f64 from the f32 fields, as the solver's own mass
+        sums take them."""
+        n = self.pc.n
+        d = self.pc.d.to_numpy()[:n].astype(np.float64)
+        w = self.pc.w.to_numpy()[:n].astype(np.float64)
+        rho = self.pc.rho.to_numpy()[:n].astype(np.float64)
         return w * rho * (math.pi / 6.0) * d ** 3
 
-    def _return(self, cell):
+    def _return(self, cell, mass):
         left = np.flatnonzero(cell <= -2)
         if len(left) == 0:
             return 0.0, 0
@@ -215,7 +216,7 @@ class SolidsFlow:
         idx = left[take]
         if len(idx) == 0:
             return 0.0, 0
-        kg = float(self._masses(idx).sum())
+        kg = float(mass[idx].sum())
         # each returned parcel goes to the return point of the first port it left by
         port_of = np.full(len(idx), 0)
         fc = from_cell[take]
@@ -246,7 +247,7 @@ class SolidsFlow:
         for j in range(k):
             self.pc.cell[idx[j]] = -1
 
-    def _withdraw(self, cell, t, dt):
+    def _withdraw(self, cell, mass, t, dt):
         total_kg, total_n = 0.0, 0
         inventory = None
         for port in self.withdrawals:
@@ -255,7 +256,7 @@ class SolidsFlow:
             if len(cand) == 0:
                 continue
             self.rng.shuffle(cand)
-            m = self._masses(cand)
+            m = mass[cand]
             mode = port.spec.mode
             if mode == "free":
                 take = np.ones(len(cand), dtype=bool)
