@@ -241,7 +241,9 @@ def _scene_parts(plant):
         b = plant.initial_bed
         z0, z1 = bed_span(plant)
         beds = (sc.InitialBed(material=b.material, z_bottom_m=z0, z_top_m=z1, solids_fraction=b.solids_fraction,
-                              temperature_K=b.temperature, placement=b.placement, mass_kg=b.mass),)
+                              temperature_K=b.temperature, placement=b.placement, mass_kg=b.mass,
+                              composition=dict(b.composition if b.composition is not None
+                                               else plant.material(b.material).composition)),)
     ph = plant.physics
     mp = ph.mppic
     physics = sc.Physics(
@@ -251,7 +253,7 @@ def _scene_parts(plant):
         mppic=sc.MPPICParams(P_s_Pa=mp.P_s, b_exponent=mp.b, eps_cp=mp.eps_cp, eps_reg=mp.eps_reg,
                              e_correction=mp.e_correction, e_wall=mp.e_wall, damping=mp.damping,
                              isotropy=mp.isotropy),
-        gravity=(0.0, 0.0, -ph.gravity), wall_thermal=_wall_thermal(plant))
+        gravity=(0.0, 0.0, -ph.gravity), wall_thermal=_wall_thermal(plant), coke=_coke_kinetics(plant))
     n = plant.numerics
     w = n.parcel_weight
     if n.parcel_diameter is not None:
@@ -266,6 +268,19 @@ def _scene_parts(plant):
     return dict(grid=grid_of(plant), vessel=vessel, gas=_gas(plant), gas_inlets=tuple(gas_inlets),
                 outlets=tuple(outlets), solids_inlets=tuple(solids_inlets), solids_outlets=tuple(solids_outlets),
                 materials=tuple(materials), initial_beds=beds, physics=physics, numerics=numerics, name=plant.name)
+
+
+def _coke_kinetics(plant):
+    """``physics.kinetics`` (reaction -> constants, every one in the plant file, checked by
+    the schema) as the solver's CokeKinetics; a constant not given keeps physics.md 7's
+    default. ``source`` entries are documentation."""
+    from .schema import COKE_KINETICS
+    values = {}
+    for reaction, constants in plant.physics.kinetics.items():
+        for key, v in constants.items():
+            if reaction in COKE_KINETICS and key in COKE_KINETICS[reaction]:
+                values[COKE_KINETICS[reaction][key]] = float(v)
+    return _scene().CokeKinetics(**values)
 
 
 def build_scene(plant):

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from . import design_reactor
 from .results import open_results, read_meta, read_series
 
 __all__ = ["batch_means_half_width", "dominant_frequency_Hz", "summarize", "aggregate_replicates", "HEADLINE"]
@@ -152,15 +153,26 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
         axial.refresh()
         prof = axial[: len(t)][win].mean(axis=0)
         z = f["grid/z_m"][...]
+        temps = design_reactor.profile_means(f, win)
+        out.update(design_reactor.flue_gas(f, meta, before, len(t) - 1))
     out["axial_profile"] = [{"z_m": _f(zk), "solids_fraction": _f(ek), "bulk_density_kg_m3": _f(ek * rho_p)}
                             for zk, ek in zip(z, prof)]
+    if temps:
+        for k, row in enumerate(out["axial_profile"]):
+            row["gas_temperature_K"] = design_reactor._f(temps["axial_gas_temperature_K"][k])
+            row["solids_temperature_K"] = design_reactor._f(temps["axial_solids_temperature_K"][k])
     inv = s["solids_inventory_kg"]
+    # mass reactions moved from the parcels to the gas (burnt coke): out of the solids, into the gas
+    to_gas = float(np.sum(s["solids_to_gas_kg"][win])) if "solids_to_gas_kg" in s else 0.0
+    to_gas = to_gas if np.isfinite(to_gas) else 0.0
     out["mass_balance"] = {
         "solids": _balance(float(np.sum(s["solids_in_kg"][win])) if "solids_in_kg" in s else 0.0,
-                           np.sum(s["solids_out_kg"][win]), inv[last] - inv[before], inv[before]),
-        "gas": _balance(np.sum(s["gas_in_kg"][win]), np.sum(s["gas_out_kg"][win]),
-                        np.sum(s["gas_accumulation_kg"][win]), np.mean(s["gas_mass_kg"][win])),
+                           np.sum(s["solids_out_kg"][win]) + to_gas, inv[last] - inv[before], inv[before]),
+        "gas": _balance(np.sum(s["gas_in_kg"][win]) + to_gas, np.sum(s["gas_out_kg"][win]),
+                        np.sum(s["gas_accumulation_kg"][win]) + to_gas, np.mean(s["gas_mass_kg"][win])),
     }
+    if to_gas:
+        out["solids_to_gas_kg_s"] = _f(to_gas / float(t[last] - t[before])) if t[last] > t[before] else None
     span = float(t[last] - t[before])
     if "cyclone_loading_kg" in s and span > 0:
         # solids the gas carried out (the cyclones' loading), returned or not
@@ -173,6 +185,10 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
         out["energy_balance"] = _energy_balance(s, before, last)
         out["gas_temperature_K"] = _f(np.mean(s["gas_temperature_K"][win]))
         out["solids_temperature_K"] = _f(np.mean(s["solids_temperature_K"][win]))
+        if temps:
+            out.update(design_reactor.temperatures(z, prof, temps["axial_gas_temperature_K"],
+                                                   temps["axial_solids_temperature_K"], out["bed_height_m"]))
+    out.update(design_reactor.carbon_on_catalyst(s, win, before, last))
     for el in ("C", "H", "O", "N"):
         key = f"element_{el}_content_kg"
         if key in s and np.isfinite(s[key][last]):

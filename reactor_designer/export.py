@@ -27,7 +27,8 @@ def summary_rows(summary: dict) -> list[dict]:
     rows = []
 
     def unit_of(key):
-        for suf, u in (("_Pa", "Pa"), ("_N", "N"), ("_m", "m"), ("_kg", "kg"), ("_s", "s"), ("_kg_m3", "kg/m^3")):
+        for suf, u in (("_kg_s", "kg/s"), ("_kg_m3", "kg/m^3"), ("_wt_percent", "wt%"), ("_Hz", "Hz"), ("_Pa", "Pa"),
+                       ("_N", "N"), ("_m", "m"), ("_kg", "kg"), ("_s", "s"), ("_K", "K"), ("_W", "W"), ("_J", "J")):
             if key.endswith(suf):
                 return u
         return ""
@@ -65,8 +66,10 @@ def write_report_xlsx(summary: dict, path) -> Path:
             r["value"] = str(r["value"])
     with pd.ExcelWriter(tmp, engine="openpyxl") as xw:
         pd.DataFrame(rows, columns=["quantity", "value", "unit"]).to_excel(xw, sheet_name="summary", index=False)
-        pd.DataFrame(summary.get("axial_profile", []),
-                     columns=["z_m", "solids_fraction", "bulk_density_kg_m3"]).to_excel(
+        prof = summary.get("axial_profile", [])
+        cols = ["z_m", "solids_fraction", "bulk_density_kg_m3"]
+        cols += [c for c in ("gas_temperature_K", "solids_temperature_K") if prof and c in prof[0]]
+        pd.DataFrame(prof, columns=cols).to_excel(
             xw, sheet_name="axial_profile", index=False)
     with open(tmp, "rb+") as fh:
         os.fsync(fh.fileno())

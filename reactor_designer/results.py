@@ -19,8 +19,17 @@ run goes on (``h5py.File(path, "r", libver="latest", swmr=True)``; :func:`open_r
   that left), ``energy_content_J`` (gas + parcels) and the mass-weighted mean
   ``gas_temperature_K``/``solids_temperature_K``; with ``species``, per element C, H, O, N
   ``element_X_in_total_kg``/``element_X_out_total_kg`` (cumulative) and
-  ``element_X_content_kg`` (NaN without the effect); ``/series/axial_solids_fraction``
-  (N, nz).
+  ``element_X_content_kg`` (NaN without the effect; gas and parcels together, the parcels'
+  coke with ``coke_combustion``); ``solids_to_gas_kg`` (mass reactions moved from the
+  parcels to the gas since the previous row); with ``coke_combustion`` the cumulative mass
+  and carbon of the solids that left (``regenerated_solids_total_kg``,
+  ``regenerated_carbon_total_kg``) and the carbon on the bed (``bed_carbon_kg``).
+* ``/series/axial_solids_fraction`` (N, nz); with ``heat_transfer`` also
+  ``/series/axial_gas_temperature_K`` (gas-mass weighted per layer) and
+  ``/series/axial_solids_temperature_K`` (solids-mass weighted, NaN in a layer without
+  parcels); with ``species``, ``/series/species_out_total_kg`` (N, n_species), the mass of
+  each species through the outlets since the start (species names and molar masses in the
+  meta).
 * ``/fields/mean/{eps_s, u_g, u_s}``: time averages over the samples inside the averaging
   window (solids fraction; gas velocity at cell centres, (nx, ny, nz, 3); solids velocity,
   solids-volume weighted, NaN where no solids passed); ``/fields/mean/n_samples``,
@@ -50,17 +59,20 @@ SERIES = (
     "max_gas_speed_m_s", "max_parcel_speed_m_s", "solids_wall_force_N", "solids_stress_force_N",
     "energy_in_total_J", "energy_out_total_J", "energy_content_J", "gas_temperature_K", "solids_temperature_K",
     *(f"element_{e}_{q}" for e in ("C", "H", "O", "N") for q in ("in_total_kg", "out_total_kg", "content_kg")),
+    "regenerated_solids_total_kg", "regenerated_carbon_total_kg", "bed_carbon_kg", "solids_to_gas_kg",
 )
 #: columns of the heat and species effects: NaN in a run without them
-EFFECT_SERIES = SERIES[SERIES.index("energy_in_total_J"):]
+EFFECT_SERIES = SERIES[SERIES.index("energy_in_total_J"):SERIES.index("solids_to_gas_kg")]
 _LEDGER = ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "solids_in_kg", "cyclone_loading_kg",
-           "pressure_iterations",
+           "solids_to_gas_kg", "pressure_iterations",
            "pressure_iterations_max", "pressure_unconverged_steps", "steps", "parcel_steps",
            "solids_wall_impulse_Ns", "solids_stress_impulse_Ns")
 # series and ledger counters a file or checkpoint of an earlier version may lack (NaN rows,
 # counters from zero)
-_SERIES_ADDED = ("solids_wall_force_N", "solids_stress_force_N", "solids_in_kg", "cyclone_loading_kg") + EFFECT_SERIES
-_LEDGER_ADDED = ("solids_wall_impulse_Ns", "solids_stress_impulse_Ns", "solids_in_kg", "cyclone_loading_kg")
+_SERIES_ADDED = ("solids_wall_force_N", "solids_stress_force_N", "solids_in_kg", "cyclone_loading_kg",
+                 "solids_to_gas_kg") + EFFECT_SERIES
+_LEDGER_ADDED = ("solids_wall_impulse_Ns", "solids_stress_impulse_Ns", "solids_in_kg", "cyclone_loading_kg",
+                 "solids_to_gas_kg")
 _CHUNK = 1024
 
 
@@ -91,21 +103,58 @@ def _cell_centre_velocity(gas) -> np.ndarray:
 
 
 def effect_columns(model) -> dict:
-    """The heat and species columns of a series row (NaN for an effect the run lacks)."""
+    """The heat, species and coke columns of a series row (NaN for an effect the run lacks).
+    Element terms add up over the effects that carry the element (gas species, coke)."""
     row = dict.fromkeys(EFFECT_SERIES, math.nan)
-    for e in model.effects:
-        led = e.ledger(model)
-        if e.name == "heat_transfer":
-            row["energy_in_total_J"] = led["energy_in_J"]
-            row["energy_out_total_J"] = led["energy_out_J"]
-            row["energy_content_J"] = led["gas_enthalpy_J"] + led["solids_enthalpy_J"]
-            row["gas_temperature_K"] = led["gas_temperature_K"]
-            row["solids_temperature_K"] = led["solids_temperature_K"]
-        elif e.name == "species":
-            for el in ("C", "H", "O", "N"):
-                for q, key in (("in_total_kg", "in_kg"), ("out_total_kg", "out_kg"), ("content_kg", "content_kg")):
-                    row[f"element_{el}_{q}"] = led.get(f"element_{el}_{key}", 0.0)
+    ledgers = {e.name: e.ledger(model) for e in model.effects}
+    if "heat_transfer" in ledgers:
+        led = ledgers["heat_transfer"]
+        row["energy_in_total_J"] = led["energy_in_J"]
+        row["energy_out_total_J"] = led["energy_out_J"]
+        row["energy_content_J"] = led["gas_enthalpy_J"] + led["solids_enthalpy_J"]
+        row["gas_temperature_K"] = led["gas_temperature_K"]
+        row["solids_temperature_K"] = led["solids_temperature_K"]
+    if "species" in ledgers:
+        for el in ("C", "H", "O", "N"):
+            for q, key in (("in_total_kg", "in_kg"), ("out_total_kg", "out_kg"), ("content_kg", "content_kg")):
+                row[f"element_{el}_{q}"] = sum(led.get(f"element_{el}_{key}", 0.0) for led in ledgers.values())
+    if "coke_combustion" in ledgers:
+        led = ledgers["coke_combustion"]
+        row["regenerated_solids_total_kg"] = led["solids_out_kg"]
+        row["regenerated_carbon_total_kg"] = led["solids_carbon_out_kg"]
+        row["bed_carbon_kg"] = led["bed_carbon_kg"]
     return row
+
+
+def _effect(model, name):
+    return next((e for e in model.effects if e.name == name), None)
+
+
+def axial_temperatures(model, heat):
+    """Per z layer: gas temperature (gas-mass weighted) and parcel temperature (solids-mass
+    weighted; NaN in a layer without parcels), K."""
+    g = model.gas
+    fluid = model.geometry.fluid
+    m_gas = g.eps_g.to_numpy() * g.rho.to_numpy() * fluid
+    T = heat.gas_temperature()
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t_gas = (m_gas * T).sum(axis=(0, 1)) / m_gas.sum(axis=(0, 1))
+    pc = model.parcels
+    n = pc.n
+    nz = fluid.shape[2]
+    t_sol = np.full(nz, np.nan)
+    if n:
+        grid = model.scene.grid
+        z = pc.x.to_numpy()[:n, 2]
+        k = np.clip(np.floor((z - grid.origin[2]) / grid.cell_size[2]).astype(int), 0, nz - 1)
+        d = pc.d.to_numpy()[:n].astype(float)
+        m = pc.w.to_numpy()[:n].astype(float) * pc.rho.to_numpy()[:n].astype(float) * d ** 3
+        alive = pc.cell.to_numpy()[:n] >= 0
+        mk = np.bincount(k[alive], m[alive], nz)
+        mt = np.bincount(k[alive], (m * heat.parcel_temperature())[alive], nz)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t_sol = np.where(mk > 0, mt / mk, np.nan)
+    return t_gas, t_sol
 
 
 class ResultsWriter:
@@ -130,7 +179,17 @@ class ResultsWriter:
         self.shape = tuple(int(n) for n in g.shape)
         self.fluid = model.geometry.fluid.astype(bool)
         self._buffer = []
-        self._axial_buffer = []
+        self.heat = _effect(model, "heat_transfer")
+        self.species = _effect(model, "species")
+        # 2-D series: name -> width of a row
+        self.profiles = {"axial_solids_fraction": self.shape[2]}
+        if self.heat is not None:
+            self.profiles.update(axial_gas_temperature_K=self.shape[2], axial_solids_temperature_K=self.shape[2])
+        if self.species is not None:
+            self.profiles["species_out_total_kg"] = len(self.species.names)
+            self.meta["species"] = list(self.species.names)
+            self.meta["species_molar_mass_kg_mol"] = [float(v) for v in self.species.thermo.M]
+        self._profile_buffer = {k: [] for k in self.profiles}
         self.counters = {k: 0.0 for k in _LEDGER}
         self.at_last_row = dict(self.counters)
         self.rows = 0
@@ -162,8 +221,9 @@ class ResultsWriter:
         f.create_dataset("grid/z_m", data=g.origin[2] + (np.arange(nz) + 0.5) * g.cell_size[2])
         for name in SERIES:
             f.create_dataset(f"series/{name}", shape=(0,), maxshape=(None,), chunks=(_CHUNK,), dtype="f8")
-        f.create_dataset("series/axial_solids_fraction", shape=(0, nz), maxshape=(None, nz),
-                         chunks=(max(1, 8192 // nz), nz), dtype="f8")
+        for name, width in self.profiles.items():
+            f.create_dataset(f"series/{name}", shape=(0, width), maxshape=(None, width),
+                             chunks=(max(1, 8192 // width), width), dtype="f8")
         f.create_dataset("fields/mean/eps_s", shape=self.shape, dtype="f8", fillvalue=np.nan)
         f.create_dataset("fields/mean/u_g", shape=self.shape + (3,), dtype="f8", fillvalue=np.nan)
         f.create_dataset("fields/mean/u_s", shape=self.shape + (3,), dtype="f8", fillvalue=np.nan)
@@ -195,9 +255,10 @@ class ResultsWriter:
         self._create_layout(f)
         if os.path.exists(self.path):
             with open_results(self.path) as old:
-                for name in list(SERIES) + ["axial_solids_fraction"]:
-                    if name in _SERIES_ADDED and f"series/{name}" not in old:
-                        data = np.full(self.rows, np.nan)       # a file of an earlier version
+                for name in list(SERIES) + list(self.profiles):
+                    if (name in _SERIES_ADDED or name in self.profiles) and f"series/{name}" not in old:
+                        # a file of an earlier version
+                        data = np.full((self.rows,) + f[f"series/{name}"].shape[1:], np.nan)
                     else:
                         data = old[f"series/{name}"][: self.rows]
                     if len(data) < self.rows:
@@ -246,6 +307,7 @@ class ResultsWriter:
         c["solids_out_kg"] += r.solids_out_kg
         c["solids_in_kg"] += r.solids_in_kg
         c["cyclone_loading_kg"] += r.cyclone_kg
+        c["solids_to_gas_kg"] += r.solids_to_gas_kg
         c["pressure_iterations"] += r.pressure_iterations
         c["pressure_iterations_max"] = max(c["pressure_iterations_max"], r.pressure_iterations)
         c["pressure_unconverged_steps"] += 0 if r.pressure_converged else 1
@@ -288,7 +350,8 @@ class ResultsWriter:
             "max_gas_speed_m_s": r.max_gas_speed_m_s if r else 0.0,
             "max_parcel_speed_m_s": r.max_parcel_speed_m_s if r else 0.0,
         }
-        for k in ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "solids_in_kg", "cyclone_loading_kg"):
+        for k in ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "solids_in_kg", "cyclone_loading_kg",
+                  "solids_to_gas_kg"):
             row[k] = c[k] - last[k]
         row.update(effect_columns(m))
         for k, key in (("solids_wall_force_N", "solids_wall_impulse_Ns"), ("solids_stress_force_N", "solids_stress_impulse_Ns")):
@@ -296,7 +359,13 @@ class ResultsWriter:
         c["pressure_iterations_max"] = 0.0
         self.at_last_row = dict(c)
         self._buffer.append([float(row[k]) for k in SERIES])
-        self._axial_buffer.append(np.asarray(prof, dtype=float))
+        self._profile_buffer["axial_solids_fraction"].append(np.asarray(prof, dtype=float))
+        if self.heat is not None:
+            t_gas, t_sol = axial_temperatures(m, self.heat)
+            self._profile_buffer["axial_gas_temperature_K"].append(t_gas)
+            self._profile_buffer["axial_solids_temperature_K"].append(t_sol)
+        if self.species is not None:
+            self._profile_buffer["species_out_total_kg"].append(np.array(self.species.mass_out_kg, dtype=float))
         if m.time_s > self.window_start_s + 1e-9 * max(1.0, self.window_start_s):
             ip = m.interphase
             self.sum_eps_s += m.solids_fraction()
@@ -318,11 +387,13 @@ class ResultsWriter:
                 ds = f[f"series/{name}"]
                 ds.resize((n1,))
                 ds[n0:n1] = block[:, j]
-            ds = f["series/axial_solids_fraction"]
-            ds.resize((n1, ds.shape[1]))
-            ds[n0:n1] = np.array(self._axial_buffer)
+            for name, rows in self._profile_buffer.items():
+                ds = f[f"series/{name}"]
+                ds.resize((n1, ds.shape[1]))
+                ds[n0:n1] = np.array(rows)
             self.rows = n1
-            self._buffer, self._axial_buffer = [], []
+            self._buffer = []
+            self._profile_buffer = {k: [] for k in self.profiles}
         self._write_means()
         f.flush()
 

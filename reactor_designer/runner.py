@@ -359,7 +359,7 @@ def _run_one(plant_arg, out: Path, end_time_s, overrides, seed, init_from, arch,
         model.interphase.deposit()
         model.time_s, model.step_count = 0.0, 0
         model.solids_out_kg, model.parcels_out = 0.0, 0
-        model.solids_in_kg, model.cyclone_kg = 0.0, 0.0
+        model.solids_in_kg, model.cyclone_kg, model.solids_to_gas_kg = 0.0, 0.0, 0.0
         if model.solids_flow is not None:   # the feed and withdrawal owed restart with the run
             model.solids_flow.reset_ledger()
         model.initial_solids_kg = model.solids_inventory_kg()

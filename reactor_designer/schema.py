@@ -203,6 +203,17 @@ class DEM(Base):
         return self
 
 
+#: the plant file's coke kinetics (physics.kinetics.<reaction>.<constant>) -> the solver's
+#: ``CokeKinetics`` field each sets (physics.md 7; the template lists them with sources)
+COKE_KINETICS = {
+    "coke_carbon_burn": {"A_per_atm_s": "carbon_A_per_atm_s", "T_a_K": "carbon_T_a_K"},
+    "coke_hydrogen_burn": {"ratio_to_carbon": "hydrogen_ratio"},
+    "surface_co_co2": {"A": "co_co2_A", "T_a_K": "co_co2_T_a_K"},
+    "co_oxidation": {"A_kmol": "co_ox_A_kmol", "T_a_K": "co_ox_T_a_K", "order_O2": "order_O2",
+                     "order_H2O": "order_H2O"},
+}
+
+
 class Physics(Base):
     """What physics runs: ``solids_model``, ``drag``, ``effects`` and their parameters.
     ``gravity`` is the magnitude along -z. ``kinetics`` keeps every rate constant in the plant
@@ -227,6 +238,28 @@ class Physics(Base):
             raise ValueError(f"{', '.join(map(repr, bad))} is not a known effect (known: {', '.join(EFFECTS)})")
         if len(set(v)) != len(v):
             raise ValueError("lists an effect twice")
+        return v
+
+    @field_validator("kinetics")
+    @classmethod
+    def _kinetics(cls, v):
+        for reaction, constants in v.items():
+            if reaction not in COKE_KINETICS:
+                continue                           # another effect's reaction
+            known = COKE_KINETICS[reaction]
+            for const, value in constants.items():
+                if const == "source":
+                    continue
+                if const not in known:
+                    raise ValueError(f"{reaction}.{const}: not a constant of {reaction} "
+                                     f"(known: {', '.join(known)}, source)")
+                try:
+                    x = float(value)            # YAML reads 1.069e8 (no sign in the exponent) as text
+                except (TypeError, ValueError):
+                    x = float("nan")
+                if not (0 <= x < float("inf")):
+                    raise ValueError(f"{reaction}.{const}: {value!r} must be a finite non-negative number")
+                constants[const] = x
         return v
 
     @model_validator(mode="after")

@@ -13,7 +13,9 @@ A step, in order (MP-PIC; architecture.md):
 4b. solids flowing through (``solver.parcels.solids_flow``, when the scene has solids
    inlets or outlets): the cyclone return, withdrawals, then the inlets' new parcels;
 5. effects in their slots: gas scalars carried with the step's mass fluxes (enthalpy,
-   mass fractions), then exchanges and sources; the equation of state refreshed;
+   mass fractions), then exchanges and sources (mass a reaction moves from the parcels to
+   the gas enters the cell's gas density; the next pressure equation pushes it out); the
+   equation of state refreshed;
 6. ledgers and guards: gas mass, solids mass, NaN and overpacking checks; next dt.
 
 The model opens no file and keeps no clock beyond ``time_s``/``step_count``: the
@@ -50,6 +52,7 @@ class StepReport:
     finite: bool = True
     solids_in_kg: float = 0.0          # injected by the solids inlets
     cyclone_kg: float = 0.0            # solids that left with the gas (returned or not)
+    solids_to_gas_kg: float = 0.0      # mass the effects moved from the parcels to the gas (burnt coke)
 
     @property
     def gas_imbalance_kg(self) -> float:
@@ -86,7 +89,8 @@ class Model:
             capacity = num.parcel_capacity
         self.gas = GasFields(scene, self.geometry)
         self.gas_solver = GasSolver(self.gas, num.pressure_tolerance, num.max_pressure_iterations, "mg")
-        self.parcels = ParcelStore(capacity, scene.grid.shape, scene.grid.origin, scene.grid.cell_size)
+        self.parcels = ParcelStore(capacity, scene.grid.shape, scene.grid.origin, scene.grid.cell_size,
+                                   density_f64=any(cls.changes_parcel_mass for cls in effect_classes))
         self.interphase = Interphase(self.gas, self.parcels,
                                      mean_velocity_field=scene.physics.mppic.stress_treatment == "snider")
         self.solids = MPPIC(scene, self.gas, self.parcels, self.interphase)
@@ -95,10 +99,13 @@ class Model:
         self._scheduled_inlets = [i for i in scene.gas_inlets if i.schedule]
         self.solids_in_kg = 0.0
         self.cyclone_kg = 0.0
+        self.solids_to_gas_kg = 0.0
         self.last_flow = None
         self.fields = {name: True for name in effects_mod.BASE_FIELDS}
         self.gas_thermo = None          # solver.gas.thermo.GasThermo, made by the effects that need one
-        self.effects = [cls(self) for cls in effect_classes]
+        self.effects = []
+        for cls in effect_classes:          # in order: an effect may use an earlier one's fields
+            self.effects.append(cls(self))
         for e in self.effects:
             self.fields.update({name: True for name in e.provides})
         self.time_s = 0.0
@@ -224,6 +231,8 @@ class Model:
                         e.after_parcels(self, dt)
                 if self.gas_thermo is not None:
                     self.gas_thermo.refresh_eos()
+        to_gas = sum(getattr(e, "last_solids_to_gas_kg", 0.0) for e in self.effects)
+        self.solids_to_gas_kg += to_gas
         self.solids_out_kg += out_kg
         self.parcels_out += out_n
         self.step_count += 1
@@ -236,7 +245,7 @@ class Model:
                             out_kg, out_n, float(self.solids.max_speed[None]), float(self.solids.max_travel[None]),
                             vmax, bool(np.isfinite(vmax) and np.isfinite(self.solids.max_speed[None])
                                        and self.solids.nonfinite[None] == 0 and np.isfinite(led.accumulation_kg)),
-                            in_kg, cyclone_kg)
+                            in_kg, cyclone_kg, to_gas)
         self.last_report = report
         self._fraction_stale = True
         return report
@@ -366,6 +375,7 @@ class Model:
         st["ledger/initial_solids_kg"] = np.float64(self.initial_solids_kg)
         st["ledger/solids_in_kg"] = np.float64(self.solids_in_kg)
         st["ledger/cyclone_kg"] = np.float64(self.cyclone_kg)
+        st["ledger/solids_to_gas_kg"] = np.float64(self.solids_to_gas_kg)
         if self.solids_flow is not None:
             st.update({f"solids_flow/{k}": v for k, v in self.solids_flow.state().items()})
         for e in self.effects:
@@ -390,6 +400,7 @@ class Model:
         self.initial_solids_kg = float(st["ledger/initial_solids_kg"])
         self.solids_in_kg = float(st.get("ledger/solids_in_kg", 0.0))
         self.cyclone_kg = float(st.get("ledger/cyclone_kg", 0.0))
+        self.solids_to_gas_kg = float(st.get("ledger/solids_to_gas_kg", 0.0))
         if self.solids_flow is not None:
             self.solids_flow.initialize()
             self.solids_flow.load_state({k.split("/", 1)[1]: v for k, v in st.items() if k.startswith("solids_flow/")})

@@ -9,7 +9,7 @@ m, times in s, pressures in Pa (absolute), temperatures in K, mass flows in kg/s
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Literal, Mapping
 
 import math
@@ -336,6 +336,7 @@ class InitialBed:
     temperature_K: float = 300.0
     placement: Literal["lattice", "random"] = "lattice"
     mass_kg: float | None = None
+    composition: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self):
         _require(self.z_top_m > self.z_bottom_m, "initial_bed.height", self.z_top_m - self.z_bottom_m, "must be positive")
@@ -506,6 +507,34 @@ class MPPICParams:
         _require(0 <= self.e_wall <= 1, "physics.mppic.e_wall", self.e_wall, "must lie in [0, 1]")
 
 
+@dataclass(frozen=True)
+class CokeKinetics:
+    """Coke burn-off constants (``coke_combustion``; physics.md 5 and 7). SI except where named.
+
+    Carbon: ``dC/dt = -k_C C p_O2`` with ``k_C = carbon_A_per_atm_s exp(-carbon_T_a_K / T_p)``
+    (p_O2 in atm); hydrogen the same with ``k_H = hydrogen_ratio k_C``; CO/CO2 formed at the
+    surface ``= co_co2_A exp(-co_co2_T_a_K / T_p)``; homogeneous CO oxidation
+    ``r = co_ox_A_kmol exp(-co_ox_T_a_K / T) [CO][O2]^order_O2 [H2O]^order_H2O`` in kmol m^-3 s^-1
+    with concentrations in kmol/m^3. Defaults: Weisz & Goodwin (1966) as used by Han & Chung
+    (2001), Arthur (1951), Howard, Williams & Fine (1973)."""
+
+    carbon_A_per_atm_s: float = 1.069e8
+    carbon_T_a_K: float = 18889.0
+    hydrogen_ratio: float = 3.0
+    co_co2_A: float = 2500.0
+    co_co2_T_a_K: float = 6240.0
+    co_ox_A_kmol: float = 1.3e11
+    co_ox_T_a_K: float = 15100.0
+    order_O2: float = 0.5
+    order_H2O: float = 0.5
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            _require(_finite(v) and v >= 0, f"physics.coke.{f.name}", v, "must be a finite non-negative number")
+        _require(self.co_co2_A > 0, "physics.coke.co_co2_A", self.co_co2_A, "must be positive")
+
+
 SOLIDS_MODELS = ("mppic", "cghs", "dem")
 
 
@@ -517,6 +546,7 @@ class Physics:
     mppic: MPPICParams = field(default_factory=MPPICParams)
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.80665)
     wall_thermal: WallThermal = field(default_factory=WallThermal)
+    coke: CokeKinetics = field(default_factory=CokeKinetics)
 
     def __post_init__(self):
         _require(self.solids_model in SOLIDS_MODELS, "physics.solids_model", self.solids_model,

@@ -78,7 +78,7 @@ initial_bed:
 physics:
   solids_model: cghs
   drag: {model: gao2018}                # Geldart A on coarse cells: filtered drag
-  effects: [heat_transfer, species, coke_combustion, gas_reactions]   # gas_reactions: homogeneous CO oxidation
+  effects: [species, heat_transfer, coke_combustion]   # coke_combustion burns coke and CO (the afterburn)
   cghs: {scaling: M5, e_floor: 0.05}    # or set e_cgp directly (NETL used 0.14 at W = 1000)
   mppic: {P_s: 1 Pa, b: 3, eps_cp: 0.6, eps_reg: 1.0e-8, e_correction: 0.85, e_wall: 0.9}
   gravity: 9.80665 m/s^2

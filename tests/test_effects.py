@@ -27,14 +27,22 @@ def test_cold_scene_allocates_no_temperature_or_species_field():
     # nor the gas tables, the variable equation of state or the scalar-transport fluxes
     assert m.gas_thermo is None and m.gas.RT is None and not m.gas.variable_eos
     assert m.gas_solver.flux_record is None and m.parcels.scalars == {}
+    assert not m.parcels.density_f64          # parcel densities stay f32 without a mass-changing effect
 
 
-@pytest.mark.parametrize("name", ["coke_combustion", "drying", "gas_reactions"])
+@pytest.mark.parametrize("name", ["drying", "gas_reactions", "char_gasification"])
 def test_effect_not_yet_available_is_refused_before_allocation(name):
     with pytest.raises(SceneError, match=name):
         effects.check_effects((name,))
     with pytest.raises(SceneError, match="physics.effects"):
         Model(small_bed((name,)))
+
+
+def test_coke_combustion_without_species_and_heat_is_refused_naming_what_it_reads():
+    with pytest.raises(SceneError, match="gas.mass_fractions"):
+        effects.check_effects(("coke_combustion",))
+    with pytest.raises(SceneError, match="gas.enthalpy"):
+        effects.check_effects(("species", "coke_combustion", "heat_transfer"))
 
 
 def test_unknown_effect_is_refused_with_the_known_names():

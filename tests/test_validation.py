@@ -279,3 +279,19 @@ def test_arbitrary_override_values_give_plant_errors_never_tracebacks(key, value
         rd.build_scene(rd.load_plant("demo", {key: value if not isinstance(value, str) else repr(value)}))
     except rd.PlantError as exc:
         assert exc.problems
+
+
+def test_coke_kinetic_constants_in_the_plant_file_reach_the_solver_and_bad_ones_are_named():
+    """Every coke constant is the plant file's (physics.md 7 defaults in the template); a
+    misspelt or negative one is refused naming the reaction, the constant and the valid names."""
+    scene = rd.build_scene(rd.load_plant("fcc_regenerator_industrial",
+                                         {"physics.kinetics.coke_carbon_burn.T_a_K": "19000",
+                                          "physics.kinetics.co_oxidation.order_H2O": "0"}))
+    assert scene.physics.coke.carbon_T_a_K == 19000.0
+    assert scene.physics.coke.order_H2O == 0.0
+    assert scene.physics.coke.carbon_A_per_atm_s == 1.069e8
+    assert scene.physics.effects == ("species", "heat_transfer", "coke_combustion")
+    (p,) = problems("fcc_regenerator_industrial", {"physics.kinetics.coke_carbon_burn.A_per_atms": "3"})
+    assert p.path == "physics.kinetics" and "A_per_atms" in p.why and "A_per_atm_s" in p.why
+    (p,) = problems("fcc_regenerator_industrial", {"physics.kinetics.surface_co_co2.T_a_K": "-1"})
+    assert "surface_co_co2.T_a_K" in p.why and "non-negative" in p.why

@@ -10,7 +10,12 @@ Each effect is a small class registered here that declares
   step, after the parcels are seeded), then each step, after the parcels moved,
   ``transport_step(model, dt)`` of every effect (gas scalars carried with the step's mass
   fluxes), then ``after_parcels(model, dt)`` of every effect (exchange, sources), and
-  ``ledger(model)`` for its balance terms, ``state()``/``load_state(st)`` for checkpoints.
+  ``ledger(model)`` for its balance terms, ``state()``/``load_state(st)`` for checkpoints;
+  ``parcel_scalars(seed)``/``inlet_scalars(composition)`` give the per-parcel scalars it
+  registered for the initial bed's and the solids inlets' parcels. An effect that moves
+  mass from the parcels to the gas reports it as ``last_solids_to_gas_kg`` (the step's
+  gas mass source and solids sink, in the ledgers). Effects are built in the listed order,
+  so one can use an earlier one's fields (``model.effects``).
   A gas property an effect changes reaches the next pressure equation through
   ``solver.gas.thermo`` (the equation of state ``RT = R T / M(Y)``).
 
@@ -28,7 +33,6 @@ REGISTRY: dict[str, type] = {}
 
 #: effects the roadmap names, with the issue that brings each (for clear refusals)
 PLANNED = {
-    "coke_combustion": "the FCC regenerator (issue 8)",
     "drying": "the biomass gasifier (issue 9)",
     "pyrolysis": "the biomass gasifier (issue 9)",
     "char_gasification": "the biomass gasifier (issue 9)",
@@ -43,6 +47,9 @@ class Effect:
     name = ""
     reads: tuple[str, ...] = ()
     provides: tuple[str, ...] = ()
+    #: True when the effect changes parcel masses (burning, drying): the parcel density is
+    #: then stored in f64
+    changes_parcel_mass = False
 
     def __init__(self, model):
         self.model = model
@@ -79,4 +86,4 @@ def build_effects(model, effects):
 
 
 # the built-in effects register themselves on import (after Effect and register exist)
-from . import heat_transfer, species  # noqa: E402,F401
+from . import heat_transfer, species, coke_combustion  # noqa: E402,F401

@@ -24,8 +24,10 @@ Per step, after the parcels moved (``transport`` then ``after_parcels`` slots):
 4. the equation of state: ``RT = R T / M(Y)`` for the next pressure equation.
 
 Ledger (f64, J): enthalpy in through gas inlets and walls, out through outlets and with
-parcels that left, and the content of gas (sum M h) and parcels (sum W m c_s T_p, c_s per
-parcel from its material, constant in T). Gas conduction and radiation are not modelled
+parcels that left, and the content of gas (sum M h) and parcels (sum W m c_s (T_p - T_ref),
+c_s per parcel from its material, constant in T; T_ref = 298.15 K, the gas tables'
+reference, so that mass a reaction moves from a parcel to the gas carries the same
+enthalpy on both sides: a parcel's coke counts as its elements in their standard states). Gas conduction and radiation are not modelled
 (gas advection dominates in the beds this tool runs).
 """
 import math
@@ -39,6 +41,9 @@ from ..gas.scalar_transport import ScalarTransport
 from . import Effect, register
 
 f32, f64 = ti.f32, ti.f64
+
+#: reference temperature of the parcel enthalpy c_s (T - T_REF_K), as the gas tables' (K)
+T_REF_K = 298.15
 
 
 @register
@@ -124,7 +129,7 @@ class HeatTransfer(Effect):
         wall = float(self._sums[0])
         fed = 0.0
         if model.last_flow is not None:       # parcels the solids inlets injected this step
-            fed = sum(m * c * T for m, c, T in model.last_flow.injected)
+            fed = sum(m * c * (T - T_REF_K) for m, c, T, _ in model.last_flow.injected)
         self.energy_in_J += self.last_step["gas_in_J"] + max(wall, 0.0) + fed
         self.energy_out_J += self.last_step["gas_out_J"] + out + max(-wall, 0.0)
         self.wall_heat_J += wall
@@ -232,14 +237,14 @@ class HeatTransfer(Effect):
 
     @ti.kernel
     def _parcel_sums(self, n: ti.i32) -> ti.types.vector(4, f64):
-        """Over the parcels: (mass, mass x T, enthalpy W m c_s T) of those in the vessel, and
+        """Over the parcels: (mass, mass x T, enthalpy W m c_s (T - T_ref)) of those in the vessel, and
         the enthalpy of those that left this step (cell -1 until the next compaction)."""
         s = ti.Vector([0.0, 0.0, 0.0, 0.0], dt=f64)
         for p in range(n):
             d = ti.cast(self.pc.d[p], f64)
             m = ti.cast(self.pc.w[p], f64) * ti.cast(self.pc.rho[p], f64) * (math.pi / 6.0) * d ** 3
             T = ti.cast(self.T_parcel[p], f64)
-            e = m * ti.cast(self.c_parcel[p], f64) * T
+            e = m * ti.cast(self.c_parcel[p], f64) * (T - T_REF_K)
             if self.pc.cell[p] >= 0:
                 s += ti.Vector([m, m * T, e, 0.0])
             else:

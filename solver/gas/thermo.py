@@ -119,6 +119,12 @@ class GasThermo:
         return self._mixture(self.h_tab, y, T)
 
     @ti.func
+    def species_enthalpy(self, s: ti.template(), T):
+        """Total enthalpy (J/kg) of species s (table row, compile-time) at T."""
+        i, w = self._slot(T)
+        return (1.0 - w) * self.h_tab[s, i] + w * self.h_tab[s, i + 1]
+
+    @ti.func
     def heat_capacity(self, y, T):
         return self._mixture(self.cp_tab, y, T)
 

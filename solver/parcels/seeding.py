@@ -107,8 +107,9 @@ def seed_bed(geometry, bed, material, n_parcels=None, parcel_weight=None, rng=No
 def seed_initial_beds(scene, geometry, rng):
     """All initial beds of a scene, concatenated; parcel counts split by bed mass.
 
-    Per parcel also its bed's temperature and its material's heat capacity (for effects
-    that register those parcel scalars)."""
+    Per parcel also its bed's temperature, its material's heat capacity and, under
+    ``composition``, its mass fractions (the bed's, else its material's: coke C and H on
+    catalyst), for effects that register those parcel scalars."""
     beds = scene.initial_beds
     if not beds:
         return None
@@ -120,9 +121,13 @@ def seed_initial_beds(scene, geometry, rng):
         if scene.numerics.n_parcels is not None:
             n = max(1, int(round(scene.numerics.n_parcels * m / total)))
         out.append(seed_bed(geometry, b, scene.material(b.material), n, scene.numerics.parcel_weight, rng))
-    for b, o in zip(beds, out):
+    comps = [dict(b.composition) if b.composition else dict(scene.material(b.material).composition) for b in beds]
+    elements = sorted({el for c in comps for el in c})
+    for b, o, c in zip(beds, out, comps):
         o["temperature_K"] = np.full(len(o["d"]), b.temperature_K)
         o["heat_capacity_J_kgK"] = np.full(len(o["d"]), scene.material(b.material).heat_capacity_J_kgK)
+        o["composition"] = {el: np.full(len(o["d"]), float(c.get(el, 0.0))) for el in elements}
     keys = ("x", "v", "d", "rho", "w", "temperature_K", "heat_capacity_J_kgK")
     return {key: np.concatenate([o[key] for o in out]) for key in keys} | {
-        "mass_kg": float(sum(o["mass_kg"] for o in out))}
+        "mass_kg": float(sum(o["mass_kg"] for o in out)),
+        "composition": {el: np.concatenate([o["composition"][el] for o in out]) for el in elements}}

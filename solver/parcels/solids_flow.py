@@ -292,7 +292,7 @@ class SolidsFlow:
         port.owed_kg += rate * dt
         k = int(math.floor(port.owed_kg / m_parcel + 1e-9))
         if k <= 0:
-            return 0.0, 0, (0.0, mat.heat_capacity_J_kgK, s.temperature_K)
+            return 0.0, 0, (0.0, mat.heat_capacity_J_kgK, s.temperature_K, self._composition(s, mat))
         if self.pc.n + k > self.pc.capacity:
             raise SimulationFailure(self.model.step_count, t, f"solids_inlets.{s.name}: the parcel store is full "
                                     f"({self.pc.capacity} parcels): the solids fed exceed those withdrawn; set "
@@ -311,9 +311,18 @@ class SolidsFlow:
         cls = rng.choice(len(d_bins), size=k, p=np.asarray(mat.mass_fractions, float))
         d = d_bins[cls]
         w = m_parcel / (mat.density_kg_m3 * math.pi / 6.0 * d ** 3)
+        comp = self._composition(s, mat)
         scalars = {"temperature": s.temperature_K, "heat_capacity": mat.heat_capacity_J_kgK}
+        for e in self.model.effects:        # per-parcel scalars an effect derives (coke on catalyst, ...)
+            if hasattr(e, "inlet_scalars"):
+                scalars.update(e.inlet_scalars(comp))
         self.pc.append(x, v, d, np.full(k, mat.density_kg_m3), w, scalars)
-        return k * m_parcel, k, (k * m_parcel, mat.heat_capacity_J_kgK, s.temperature_K)
+        return k * m_parcel, k, (k * m_parcel, mat.heat_capacity_J_kgK, s.temperature_K, comp)
+
+    @staticmethod
+    def _composition(spec, material) -> dict:
+        """Mass fractions on the fed particles (C, H of coke, ...): the inlet's, else the material's."""
+        return dict(spec.composition) if spec.composition else dict(material.composition)
 
     def reset_ledger(self):
         """Totals and carried fractions from zero (a run started from another's state)."""
@@ -366,4 +375,4 @@ class StepFlow:
     returned_n: int = 0
 
     def __post_init__(self):
-        self.injected = []           # per inlet (mass kg, heat capacity J/(kg K), temperature K)
+        self.injected = []           # per inlet (mass kg, heat capacity J/(kg K), temperature K, composition)

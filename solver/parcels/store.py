@@ -18,7 +18,11 @@ f32, f64 = ti.f32, ti.f64
 
 @ti.data_oriented
 class ParcelStore:
-    def __init__(self, capacity: int, grid_shape, origin, cell_size):
+    """``density_f64``: the parcel density in f64, for scenes whose effects change a parcel's
+    mass by burning or drying it a little each step (an f32 density resolves 6e-8 of itself,
+    about the coke a regenerator parcel burns in a step); cold scenes keep f32."""
+
+    def __init__(self, capacity: int, grid_shape, origin, cell_size, density_f64: bool = False):
         self.capacity = int(max(1, capacity))
         self.n = 0
         self.grid_shape = tuple(int(s) for s in grid_shape)
@@ -29,7 +33,8 @@ class ParcelStore:
         self.x = ti.Vector.field(3, f64, shape=cap)
         self.v = ti.Vector.field(3, f32, shape=cap)
         self.d = ti.field(f32, shape=cap)
-        self.rho = ti.field(f32, shape=cap)
+        self.density_f64 = bool(density_f64)
+        self.rho = ti.field(f64 if self.density_f64 else f32, shape=cap)
         self.w = ti.field(f32, shape=cap)
         self.drag_rate = ti.field(f32, shape=cap)
         self.acc = ti.Vector.field(3, f32, shape=cap)
@@ -39,6 +44,7 @@ class ParcelStore:
         self._tmp_v64 = ti.Vector.field(3, f64, shape=cap)
         self._tmp_v32 = ti.Vector.field(3, f32, shape=cap)
         self._tmp_s32 = ti.field(f32, shape=cap)
+        self._tmp_s64 = ti.field(f64, shape=cap) if self.density_f64 else None
         self._count = ti.field(ti.i32, shape=n_cells + 1)
         self._n_field = ti.field(ti.i32, shape=())
         # per-parcel scalars that effects register (temperature, heat capacity, ...): f32,
@@ -72,7 +78,7 @@ class ParcelStore:
             fld.from_numpy(full)
         for fld, arr in ((self.d, d), (self.rho, rho), (self.w, w), (self.drag_rate, np.zeros(k))):
             full = fld.to_numpy()
-            full[sl] = np.asarray(arr, np.float32)
+            full[sl] = np.asarray(arr, full.dtype)
             fld.from_numpy(full)
         full = self.acc.to_numpy()          # no history yet: the slots may hold a removed parcel's
         full[sl] = 0.0
@@ -96,7 +102,8 @@ class ParcelStore:
             raise RuntimeError(f"parcel capacity {self.capacity} exceeded by the solids inlets (need {self.n + k}); "
                                "set numerics.parcel_capacity higher")
         self._append_base(self.n, k, np.ascontiguousarray(x, np.float64), np.ascontiguousarray(v, np.float32),
-                          np.ascontiguousarray(d, np.float32), np.ascontiguousarray(rho, np.float32),
+                          np.ascontiguousarray(d, np.float32),
+                          np.ascontiguousarray(rho, np.float64 if self.density_f64 else np.float32),
                           np.ascontiguousarray(w, np.float32))
         scalars = scalars or {}
         for name, fld in self.scalars.items():
@@ -146,7 +153,7 @@ class ParcelStore:
         self.update_cells()
 
     def memory_bytes(self) -> int:
-        return self.capacity * (112 + 4 * len(self.scalars))
+        return self.capacity * (112 + 4 * len(self.scalars) + (12 if self.density_f64 else 0))
 
     # ------------------------------------------------------------------ kernels
     @ti.func
@@ -215,6 +222,13 @@ class ParcelStore:
         for k in range(m):
             src[k] = self._tmp_s32[k]
 
+    @ti.kernel
+    def _gather_s64(self, src: ti.template(), m: ti.i32):
+        for k in range(m):
+            self._tmp_s64[k] = src[self._perm[k]]
+        for k in range(m):
+            src[k] = self._tmp_s64[k]
+
     def compact_and_sort(self):
         """Drop removed parcels and order the rest by cell (counting sort)."""
         n = self.n
@@ -226,8 +240,9 @@ class ParcelStore:
         self._gather_v64(self.x, m)
         self._gather_v32(self.v, m)
         self._gather_v32(self.acc, m)
-        for fld in (self.d, self.rho, self.w, self.drag_rate, *self.scalars.values()):
+        for fld in (self.d, self.w, self.drag_rate, *self.scalars.values()):
             self._gather_s32(fld, m)
+        (self._gather_s64 if self.density_f64 else self._gather_s32)(self.rho, m)
         self.n = m
         self._update_cells(m)
 
