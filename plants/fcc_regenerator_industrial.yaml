@@ -56,13 +56,13 @@ initial_bed:
 physics:
   solids_model: mppic                   # --set physics.solids_model=cghs once CGHS lands (issue 11)
 
-# Default resolution: runs on 2 CPU cores (about 8 s of wall time per simulated second, see
-# README "FCC regenerator"). The overnight figure uses the template's resolution instead:
+# Default resolution: runs on 2 CPU cores (see README "FCC regenerator" for its cost). The
+# overnight figure uses the template's resolution instead:
 #   --set numerics.cell_size="10 cm" --set numerics.n_parcels=1500000 --set numerics.dt_max="5 ms"
 # (cells of 0.1 m, 1.5e6 parcels).
 numerics:
-  cell_size: 25 cm                      # 16 x 16 x 80 cells
-  n_parcels: 8000                       # about 1.7 kg of catalyst per parcel
+  cell_size: 40 cm                      # 10 x 10 x 50 cells
+  n_parcels: 5000                       # about 2.7 kg of catalyst per parcel
   dt_max: 10 ms
   end_time: 1000 s
   averaging_start: 500 s                # the study averaged 500 s to 1000 s

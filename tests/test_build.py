@@ -47,7 +47,9 @@ def test_stacked_sections_become_solver_shapes_from_z_zero():
     assert isinstance(cyl, sc.Cylinder) and cyl.radius == pytest.approx(1.45) and cyl.z_top == pytest.approx(8)
     assert isinstance(cone, sc.Cone) and (cone.r_bottom, cone.r_top) == pytest.approx((1.45, 2.0))
     assert isinstance(top, sc.Cylinder) and top.z_top == pytest.approx(20)
-    assert s.grid.shape == (40, 40, 200)
+    assert s.grid.shape == (10, 10, 50)                      # the default 0.4 m cells
+    fine = rd.build_scene(rd.load_plant("fcc_regenerator_industrial", {"numerics.cell_size": "10 cm"}))
+    assert fine.grid.shape == (40, 40, 200)                  # the documented overnight resolution
 
 
 def test_superficial_velocity_becomes_mass_flow_at_inlet_density():

@@ -179,3 +179,32 @@ def test_solids_flow_resumes_from_its_saved_state():
     assert b.solids_in_kg == fed and b.solids_flow.withdrawn_kg == pytest.approx(drawn)
     assert b.parcels.n == n
     np.testing.assert_allclose(np.sort(b.parcels.to_numpy()["x"][:, 2]), np.sort(z), atol=1e-6)
+
+
+def test_mass_flow_withdrawal_owes_its_rate_while_its_port_is_uncovered():
+    """A 0.5 kg/s withdrawal through a side port above the bed finds no solids there: it takes
+    nothing, and owes 0.5 kg/s x t (the steps that find the port empty lose nothing). When 40
+    parcels are put at the port, the next step withdraws what is owed within one parcel."""
+    port = SolidsOutlet("draw", PatchLocation(0, -1, (0.0, 0.05, 0.65), "rect", half_widths=(0.04, 0.04)),
+                        mode="mass_flow", mass_flow_kg_s=0.5)
+    m = Model(flow_scene(0.02, 300e-6, solids_outlets=(port,)))
+    m.initialize()
+    run(m, 0.3)
+    flow = m.solids_flow
+    assert flow.withdrawn_kg == 0.0
+    owed = flow.withdrawals[0].owed_kg
+    assert owed == pytest.approx(0.5 * 0.3, rel=1e-9)
+    # 40 parcels (0.78 kg) moved into the port's cell, at rest
+    pc = m.parcels
+    x = pc.x.to_numpy()
+    rng = np.random.default_rng(1)
+    x[:40] = np.array([0.0, 0.0, 0.6]) + rng.random((40, 3)) * np.array([0.1, 0.1, 0.1])
+    pc.x.from_numpy(x)
+    v = pc.v.to_numpy()
+    v[:40] = 0.0
+    pc.v.from_numpy(v)
+    pc.update_cells()
+    m_parcel = m.initial_parcel_mass_kg
+    dt = 1e-3
+    m.step(dt)
+    assert flow.withdrawn_kg == pytest.approx(owed + 0.5 * dt, abs=m_parcel)

@@ -116,7 +116,7 @@ class CokeCombustion(Effect):
                 self.carbon_in_kg += m * float(comp.get("C", 0.0))
                 self.hydrogen_in_kg += m * float(comp.get("H", 0.0))
         self._sums.fill(0.0)
-        self._clear()
+        self._clear_sources()
         if n:
             self._oxygen_demand(n)
             self._implicit_oxygen(dt)
@@ -130,7 +130,7 @@ class CokeCombustion(Effect):
         self.co_oxidised_total_kg += float(s[2])
 
     @ti.kernel
-    def _clear(self):
+    def _clear_sources(self):
         for I in ti.grouped(self._demand):
             self._demand[I] = 0.0
             for k in ti.static(range(5)):

@@ -251,20 +251,23 @@ class SolidsFlow:
         total_kg, total_n = 0.0, 0
         inventory = None
         for port in self.withdrawals:
+            mode = port.spec.mode
+            if mode == "mass_flow":
+                # owed whether or not solids are at the port now: a step that finds its cells
+                # empty leaves its share to the next ones (the mean rate is the set one)
+                rate = schedule_mean(port.spec.schedule, port.spec.schedule_mode, t - dt, t,
+                                     port.spec.mass_flow_kg_s)
+                port.owed_kg += rate * dt
             live = cell >= 0
             cand = np.flatnonzero(live & port.region[np.maximum(cell, 0)])
             if len(cand) == 0:
                 continue
             self.rng.shuffle(cand)
             m = mass[cand]
-            mode = port.spec.mode
             if mode == "free":
                 take = np.ones(len(cand), dtype=bool)
             else:
                 if mode == "mass_flow":
-                    rate = schedule_mean(port.spec.schedule, port.spec.schedule_mode, t - dt, t,
-                                         port.spec.mass_flow_kg_s)
-                    port.owed_kg += rate * dt
                     want = port.owed_kg
                 else:   # level control: what the inventory exceeds its target
                     if inventory is None:

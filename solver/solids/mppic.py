@@ -198,7 +198,7 @@ class MPPIC:
                 x = pc.x[p]
                 v = pc.v[p]
                 d = pc.d[p]
-                rp = ti.cast(pc.rho[p], f32)
+                rp = pc.rho[p]
                 own = ip.own_cell(x)
                 ug = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                 gp = ti.Vector([0.0, 0.0, 0.0], dt=f32)
@@ -492,6 +492,6 @@ class MPPIC:
                 eg = ti.cast(ip.interp_cell(g.eps_g, x, own), f32)
                 eg_d = ti.min(ti.max(eg, 1.0 - eps_cp), ti.cast(1.0 - 1e-7, f32))
                 slip = ti.max(pc.v[p].norm(), 1e-6)
-                beta = ti.static(self.beta)(eg_d, slip, pc.d[p], ti.cast(g.rho[own], f32), mu, ti.cast(pc.rho[p], f32),
+                beta = ti.static(self.beta)(eg_d, slip, pc.d[p], ti.cast(g.rho[own], f32), mu, pc.rho[p],
                                             ti.cast(self.filter_size, f32), ti.cast(self.sphericity, f32))
-                pc.drag_rate[p] = ti.cast(beta / ((1.0 - eg_d) * ti.cast(pc.rho[p], f32)), f32)
+                pc.drag_rate[p] = ti.cast(beta / ((1.0 - eg_d) * pc.rho[p]), f32)
