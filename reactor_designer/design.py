@@ -225,6 +225,13 @@ def aggregate_replicates(summaries: list[dict], seeds: list[int]) -> dict:
            for p in summaries[0]["axial_profile"]]
     base["axial_profile"] = [{"z_m": p["z_m"], "solids_fraction": _f(e), "bulk_density_kg_m3": _f(e * r)}
                              for p, e, r in zip(summaries[0]["axial_profile"], prof, rho)]
+    for key in ("gas_temperature_K", "solids_temperature_K"):      # scenes with heat
+        if key in summaries[0]["axial_profile"][0]:
+            vals = np.array([[np.nan if p[key] is None else p[key] for p in sm["axial_profile"]] for sm in summaries])
+            count = np.isfinite(vals).sum(axis=0)
+            mean = np.where(count > 0, np.nansum(vals, axis=0) / np.maximum(count, 1), np.nan)
+            for row, v in zip(base["axial_profile"], mean):
+                row[key] = _f(v) if np.isfinite(v) else None
     forces = [sm.get("solids_vertical_forces_N") for sm in summaries]
     if all(forces):
         base["solids_vertical_forces_N"] = {k: _f(np.mean([fc[k] for fc in forces])) for k in forces[0]}

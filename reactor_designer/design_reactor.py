@@ -35,20 +35,9 @@ def profile_means(f, win, names=("axial_gas_temperature_K", "axial_solids_temper
             ds = f[f"series/{name}"]
             ds.refresh()
             rows = ds[: len(win)][win]
-            with np.errstate(invalid="ignore"), _quiet():
-                out[name] = np.nanmean(rows, axis=0) if len(rows) else np.full(ds.shape[1], np.nan)
+            count = np.isfinite(rows).sum(axis=0)
+            out[name] = np.where(count > 0, np.nansum(rows, axis=0) / np.maximum(count, 1), np.nan)
     return out
-
-
-class _quiet:
-    def __enter__(self):
-        import warnings
-        self._w = warnings.catch_warnings()
-        self._w.__enter__()
-        warnings.simplefilter("ignore", RuntimeWarning)
-
-    def __exit__(self, *a):
-        self._w.__exit__(*a)
 
 
 def temperatures(z, solids_fraction, t_gas, t_solids, bed_height_m) -> dict:

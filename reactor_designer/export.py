@@ -27,7 +27,7 @@ def summary_rows(summary: dict) -> list[dict]:
     rows = []
 
     def unit_of(key):
-        for suf, u in (("_kg_s", "kg/s"), ("_kg_m3", "kg/m^3"), ("_wt_percent", "wt%"), ("_Hz", "Hz"), ("_Pa", "Pa"),
+        for suf, u in (("_mole_fractions", "mol/mol"), ("_kg_s", "kg/s"), ("_kg_m3", "kg/m^3"), ("_wt_percent", "wt%"), ("_Hz", "Hz"), ("_Pa", "Pa"),
                        ("_N", "N"), ("_m", "m"), ("_kg", "kg"), ("_s", "s"), ("_K", "K"), ("_W", "W"), ("_J", "J")):
             if key.endswith(suf):
                 return u

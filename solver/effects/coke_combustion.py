@@ -10,7 +10,7 @@ bed's and the solids inlets' ``composition``). Per step, after the heat exchange
        dC/dt = -k_C C p_O2,  k_C = A_C exp(-T_a / T_p)  [atm^-1 s^-1],  k_H = ratio k_C
 
    with p_O2 in atm from the parcel's gas cell. CO/CO2 formed at the surface by Arthur's
-   correlation (Arthur 1951, Trans. Faraday Soc. 47, carbon 730-1170 K):
+   correlation (Arthur 1951, Trans. Faraday Soc. 47, on carbons near 730-1170 K):
    ``CO/CO2 = 2500 exp(-6240 / T_p)``, so carbon takes ``(r + 0.5)/(r + 1)`` O2 per C with
    ``r = CO2/CO``, hydrogen 1/4 O2 per H and leaves as H2O.
 2. **Stiff-safe**: per gas cell the O2 that all its parcels would take is made implicit:
@@ -26,7 +26,7 @@ bed's and the solids inlets' ``composition``). Per step, after the heat exchange
    mass falls by the coke burnt (the density, f64 in scenes with this effect), the
    catalyst's coke-free mass stays exact.
 4. **Afterburn**: homogeneous CO + 1/2 O2 -> CO2 (Howard, Williams & Fine 1973, Proc.
-   Combust. Inst. 14, 840-1420 K)::
+   Combust. Inst. 14, a global fit to flame data above ~840 K)::
 
        r = A exp(-T_a / T) [CO] [O2]^0.5 [H2O]^0.5   kmol m^-3 s^-1, concentrations kmol/m^3
 
