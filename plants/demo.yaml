@@ -29,3 +29,16 @@ numerics:
   averaging_start: 1 s
   output_interval: 0.05 s
   checkpoint_interval: 0.5 s
+
+# What the run records beside its time series (README, "Monitors"): probes read a point, a
+# layer of cells or a box every sample; flux planes count the solids mass through them each
+# way; cross-sections give radial profiles and maps of the time-averaged fields.
+monitors:
+  probes:
+    - {name: bed_centre, kind: point, at: [0 m, 0 m, 0.04 m], quantities: [pressure, solids_fraction]}
+    - {name: freeboard, kind: plane, axis: z, position: 0.2 m, quantities: [gas_velocity], interval: 0.02 s}
+    - {name: lower_bed, kind: volume, lower: [-0.05 m, -0.05 m, 0 m], upper: [0.05 m, 0.05 m, 0.04 m],
+       quantities: [bulk_density]}
+  flux_planes:
+    - {name: bed_middle, axis: z, position: 0.05 m}
+  cross_sections: [0.04 m, 0.2 m]

@@ -267,7 +267,18 @@ def _scene_parts(plant):
         output_interval_s=n.output_interval, checkpoint_interval_s=n.checkpoint_interval, seed=n.seed)
     return dict(grid=grid_of(plant), vessel=vessel, gas=_gas(plant), gas_inlets=tuple(gas_inlets),
                 outlets=tuple(outlets), solids_inlets=tuple(solids_inlets), solids_outlets=tuple(solids_outlets),
-                materials=tuple(materials), initial_beds=beds, physics=physics, numerics=numerics, name=plant.name)
+                materials=tuple(materials), initial_beds=beds, physics=physics, numerics=numerics, name=plant.name,
+                flux_planes=_flux_planes(plant))
+
+
+def _flux_planes(plant):
+    """``monitors.flux_planes`` as the solver's FluxPlane (axis index, SI positions)."""
+    from .schema_monitors import AXES
+    sc = _scene()
+    return tuple(sc.FluxPlane(name=f.name, axis=AXES[f.axis], position_m=f.position,
+                              lower=tuple(f.lower) if f.lower is not None else None,
+                              upper=tuple(f.upper) if f.upper is not None else None)
+                 for f in plant.monitors.flux_planes)
 
 
 def _coke_kinetics(plant):

@@ -120,6 +120,39 @@ def _check_location(errors, plant, path: str, loc) -> None:
                 errors.append((lp, f"a port {w:g} m wide does not fit on section {s.name} ({2 * r:g} m across)", RAW))
 
 
+def _check_monitors(errors, plant) -> None:
+    """Probes and flux planes inside the vessel, their names unique, their quantities computed."""
+    from .schema_monitors import AXES, PROBE_QUANTITIES
+    v, mon = plant.vessel, plant.monitors
+    _unique(errors, [*mon.probes, *mon.flux_planes], "monitors")
+    hx, hy = v.half_extents_xy()
+    box = ((-hx, hx), (-hy, hy), (v.z_bottom, v.z_top))
+
+    def outside(c, axes):
+        return any(not (box[a][0] - G_TOL <= x <= box[a][1] + G_TOL) for x, a in zip(c, axes))
+    for pr in mon.probes:
+        p = f"monitors.probes.{pr.name}"
+        if pr.kind == "point" and not v.contains(*pr.at, tol=G_TOL):
+            errors.append((f"{p}.at", "lies outside the vessel", RAW))
+        if pr.kind == "plane" and outside((pr.position,), (AXES[pr.axis],)):
+            errors.append((f"{p}.position", f"lies outside the vessel along {pr.axis}", RAW))
+        if pr.kind == "volume" and (outside(pr.upper, (0, 1, 2)) and outside(pr.lower, (0, 1, 2))):
+            errors.append((f"{p}.lower", "the box lies outside the vessel", RAW))
+        for q in pr.quantities:
+            need = PROBE_QUANTITIES[q][1]
+            if need is not None and need not in plant.physics.effects:
+                errors.append((f"{p}.quantities", f"{q} needs the {need} effect in physics.effects", q))
+    for fp in mon.flux_planes:
+        a = AXES[fp.axis]
+        if not (box[a][0] < fp.position < box[a][1]):
+            errors.append((f"monitors.flux_planes.{fp.name}.position",
+                           f"lies outside the vessel along {fp.axis} ({box[a][0]:g} to {box[a][1]:g} m)", RAW))
+    for k, z in enumerate(mon.cross_sections):
+        if not (v.z_bottom <= z <= v.z_top):
+            errors.append((f"monitors.cross_sections.{k}", f"{z:g} m lies outside the vessel "
+                                                          f"(z from {v.z_bottom:g} m to {v.z_top:g} m)", RAW))
+
+
 def cross_check(plant, raw: dict | None = None):
     errors: list[tuple] = []
     warnings: list[tuple] = []
@@ -152,6 +185,8 @@ def cross_check(plant, raw: dict | None = None):
         _check_location(errors, plant, p, so.location)
         if so.return_to is not None and not v.contains(*so.return_to):
             errors.append((f"{p}.return_to", "lies outside the vessel", RAW))
+
+    _check_monitors(errors, plant)
 
     bed = plant.initial_bed
     span = None

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from . import design_reactor
+from . import design_monitors, design_reactor, design_sections
 from .results import open_results, read_meta, read_series
 
 __all__ = ["batch_means_half_width", "dominant_frequency_Hz", "summarize", "aggregate_replicates", "HEADLINE"]
@@ -69,6 +69,11 @@ def dominant_frequency_Hz(t, x) -> float | None:
         shift = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) != 0 else 0.0
         return float(freq[k] + shift * (freq[1] - freq[0]))
     return float(freq[k])
+
+
+def model_has_flow(s: dict) -> bool:
+    """Whether the run had solids inlets or outlets (its solids-in or cyclone ledgers moved)."""
+    return any(k in s and np.nansum(s[k]) > 0 for k in ("solids_in_kg", "cyclone_loading_kg"))
 
 
 def _f(x) -> float:
@@ -146,6 +151,8 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
     out["ns_per_parcel_step"] = _f(wall * 1e9 / psteps) if psteps > 0 else None
     for q in HEADLINE:
         out[q] = _f(np.mean(s[q][win]))
+    out["bed_height_method"] = ("solids fraction: the height where the layer-mean solids fraction falls below half "
+                                "its dense-bed value (the mean of the layers holding the lowest half of the solids)")
     out["pressure_drop_std_Pa"] = _f(np.std(s["pressure_drop_Pa"][win], ddof=1)) if win.sum() > 1 else 0.0
     out["pressure_drop_dominant_frequency_Hz"] = dominant_frequency_Hz(t[win], s["pressure_drop_Pa"][win])
     with open_results(results_path) as f:
@@ -155,6 +162,23 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
         z = f["grid/z_m"][...]
         temps = design_reactor.profile_means(f, win)
         out.update(design_reactor.flue_gas(f, meta, before, len(t) - 1))
+        flux = design_monitors.flux_planes(f, meta, s, win, max(np.where(win)[0][0] - 1, 0), len(t) - 1)
+        probes = design_monitors.probe_means(f, meta, t0)
+        heights = meta.get("cross_section_heights_m") or design_sections.default_heights(
+            float(z[0] - 0.5 * (z[1] - z[0])) if len(z) > 1 else float(z[0]),
+            float(z[-1] + 0.5 * (z[1] - z[0])) if len(z) > 1 else float(z[0]), out["bed_height_m"])
+        out["cross_sections"] = design_sections.cross_sections(f, heights)
+    if flux:
+        out["flux_planes"] = flux
+    if probes:
+        out["probes"] = probes
+    out["startup"] = design_monitors.startup_check(t, s["pressure_drop_Pa"], t0)
+    out["warnings"] = []
+    if out["startup"]["inside_window"]:
+        out["warnings"].append(
+            f"the pressure drop was still settling inside the averaging window: MSER-5 puts the end of the "
+            f"start-up transient at {out['startup']['transient_end_s']:.4g} s, after the window's start at "
+            f"{t0:.4g} s (set numerics.averaging_start later, or run longer)")
     out["axial_profile"] = [{"z_m": _f(zk), "solids_fraction": _f(ek), "bulk_density_kg_m3": _f(ek * rho_p)}
                             for zk, ek in zip(z, prof)]
     if temps:
@@ -177,6 +201,12 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
     if "cyclone_loading_kg" in s and span > 0:
         # solids the gas carried out (the cyclones' loading), returned or not
         out["cyclone_loading_kg_s"] = _f(float(np.sum(s["cyclone_loading_kg"][win])) / span)
+    if span > 0:
+        # entrainment: what the gas carried out of the vessel (with solids flow, the cyclones'
+        # loading, returned or not; else everything that left, all of it through gas outlets)
+        flow = meta["solids_flow"] if "solids_flow" in meta else model_has_flow(s)
+        key = "cyclone_loading_kg" if flow else "solids_out_kg"
+        out["entrainment_kg_s"] = _f(float(np.sum(s[key][win])) / span)
     if "solids_in_kg" in s and span > 0:
         out["solids_feed_kg_s"] = feed = _f(float(np.sum(s["solids_in_kg"][win])) / span)
         # mean residence time of the solids fed: inventory over throughput
@@ -197,6 +227,9 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
             out["mass_balance"][el] = _balance(d_in, d_out, s[key][last] - s[key][before], s[key][before])
     out["solids_vertical_forces_N"] = _solids_forces(s, win, meta)
     unc = {q: batch_means_half_width(s[q][win]) for q in HEADLINE}
+    for q in ("gas_temperature_K", "solids_temperature_K"):
+        if q in out:
+            unc[q] = batch_means_half_width(s[q][win])
     unc["method"] = f"batch means ({N_BATCHES} batches), 95 % half-width of the time average"
     out["uncertainty"] = unc
     out["pressure_unconverged_steps"] = int(np.sum(s["pressure_unconverged_steps"]))
@@ -208,6 +241,18 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
     if run_meta.get("interrupted"):
         out["interrupted"] = True
     return out
+
+
+def _mean_nested(objs):
+    """The element-wise mean of numbers in equally shaped dicts/lists (other values: the first's)."""
+    first = objs[0]
+    if isinstance(first, dict) and all(isinstance(o, dict) and o.keys() == first.keys() for o in objs):
+        return {k: _mean_nested([o[k] for o in objs]) for k in first}
+    if isinstance(first, list) and all(isinstance(o, list) and len(o) == len(first) for o in objs):
+        return [_mean_nested([o[k] for o in objs]) for k in range(len(first))]
+    if isinstance(first, float) and all(isinstance(o, (int, float)) and not isinstance(o, bool) for o in objs):
+        return _f(np.mean(objs))
+    return first
 
 
 def aggregate_replicates(summaries: list[dict], seeds: list[int]) -> dict:
@@ -232,6 +277,9 @@ def aggregate_replicates(summaries: list[dict], seeds: list[int]) -> dict:
             mean = np.where(count > 0, np.nansum(vals, axis=0) / np.maximum(count, 1), np.nan)
             for row, v in zip(base["axial_profile"], mean):
                 row[key] = _f(v) if np.isfinite(v) else None
+    for key in ("flux_planes", "probes", "cross_sections"):     # monitors: the means over the seeds
+        if all(key in sm for sm in summaries):
+            base[key] = _mean_nested([sm[key] for sm in summaries])
     forces = [sm.get("solids_vertical_forces_N") for sm in summaries]
     if all(forces):
         base["solids_vertical_forces_N"] = {k: _f(np.mean([fc[k] for fc in forces])) for k in forces[0]}

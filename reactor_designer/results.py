@@ -30,12 +30,17 @@ run goes on (``h5py.File(path, "r", libver="latest", swmr=True)``; :func:`open_r
   parcels); with ``species``, ``/series/species_out_total_kg`` (N, n_species), the mass of
   each species through the outlets since the start (species names and molar masses in the
   meta).
+* with flux planes (``monitors.flux_planes``), ``/series/flux_plane_up_total_kg`` and
+  ``/series/flux_plane_down_total_kg`` (N, n_planes): the solids mass through each plane
+  towards +axis and -axis since the start (names, axes and positions in the meta);
+* ``/monitors/<probe>/time_s`` and ``/monitors/<probe>/<quantity>``: the probes' rows
+  (``reactor_designer.probes``);
 * ``/fields/mean/{eps_s, u_g, u_s}``: time averages over the samples inside the averaging
   window (solids fraction; gas velocity at cell centres, (nx, ny, nz, 3); solids velocity,
   solids-volume weighted, NaN where no solids passed); ``/fields/mean/n_samples``,
   ``/fields/mean/window_s`` ([t_first, t_last] of the samples averaged).
 * ``/parcels/{time_s, n_total, stride, offset}`` (S,), (S+1,) for offset, and
-  ``/parcels/{x, v, d}`` (M, 3)/(M,): snapshots of every ``stride``-th parcel, snapshot s
+  ``/parcels/{x, v, d}`` (M, 3)/(M,) (and ``T``, K, with ``heat_transfer``): snapshots of every ``stride``-th parcel, snapshot s
   being rows ``offset[s]:offset[s+1]``.
 """
 from __future__ import annotations
@@ -165,7 +170,7 @@ class ResultsWriter:
     """
 
     def __init__(self, path, model, meta: dict, sample_interval_s: float, window_start_s: float,
-                 max_snapshot_parcels: int = 20000, resume_state: dict | None = None):
+                 max_snapshot_parcels: int = 20000, resume_state: dict | None = None, probes=None):
         self.path = os.fspath(path)
         self.model = model
         self.meta = dict(meta)
@@ -189,6 +194,15 @@ class ResultsWriter:
             self.profiles["species_out_total_kg"] = len(self.species.names)
             self.meta["species"] = list(self.species.names)
             self.meta["species_molar_mass_kg_mol"] = [float(v) for v in self.species.thermo.M]
+        self.flux = model.flux_planes
+        if self.flux is not None:
+            n_planes = len(self.flux.names)
+            self.profiles.update(flux_plane_up_total_kg=n_planes, flux_plane_down_total_kg=n_planes)
+            self.meta["flux_planes"] = [{"name": p.name, "axis": "xyz"[p.axis], "position_m": p.position_m,
+                                         "lower_m": p.lower, "upper_m": p.upper} for p in self.flux.planes]
+        self.probes = probes            # reactor_designer.probes.ProbeSet or None
+        if probes is not None:
+            self.meta["probes"] = probes.meta()
         self._profile_buffer = {k: [] for k in self.profiles}
         self.counters = {k: 0.0 for k in _LEDGER}
         self.at_last_row = dict(self.counters)
@@ -235,6 +249,13 @@ class ResultsWriter:
         f.create_dataset("parcels/x", shape=(0, 3), maxshape=(None, 3), chunks=(16384, 3), dtype="f4")
         f.create_dataset("parcels/v", shape=(0, 3), maxshape=(None, 3), chunks=(16384, 3), dtype="f4")
         f.create_dataset("parcels/d", shape=(0,), maxshape=(None,), chunks=(16384,), dtype="f4")
+        if self.heat is not None:
+            f.create_dataset("parcels/T", shape=(0,), maxshape=(None,), chunks=(16384,), dtype="f4")
+        if self.probes is not None:
+            self.probes.create_layout(f)
+
+    def _snapshot_fields(self):
+        return ("x", "v", "d") + (("T",) if self.heat is not None else ())
 
     def _create(self):
         tmp = self.path + ".tmp"
@@ -272,10 +293,13 @@ class ResultsWriter:
                     dst[...] = old[f"parcels/{name}"][: self.snaps]
                 f["parcels/offset"].resize((self.snaps + 1,))
                 f["parcels/offset"][...] = old["parcels/offset"][: self.snaps + 1]
-                for name in ("x", "v", "d"):
+                for name in self._snapshot_fields():
                     dst = f[f"parcels/{name}"]
                     dst.resize((self.parcel_rows,) + dst.shape[1:])
-                    dst[...] = old[f"parcels/{name}"][: self.parcel_rows]
+                    dst[...] = (old[f"parcels/{name}"][: self.parcel_rows] if f"parcels/{name}" in old
+                                else np.full((self.parcel_rows,) + dst.shape[1:], np.nan))
+                if self.probes is not None:
+                    self.probes.copy_rows(old, f)
         elif self.rows:
             raise RuntimeError(f"{self.path}: missing; cannot resume the time series")
         f.close()
@@ -366,6 +390,10 @@ class ResultsWriter:
             self._profile_buffer["axial_solids_temperature_K"].append(t_sol)
         if self.species is not None:
             self._profile_buffer["species_out_total_kg"].append(np.array(self.species.mass_out_kg, dtype=float))
+        if self.flux is not None:
+            up, down = self.flux.totals_kg()
+            self._profile_buffer["flux_plane_up_total_kg"].append(up)
+            self._profile_buffer["flux_plane_down_total_kg"].append(down)
         if m.time_s > self.window_start_s + 1e-9 * max(1.0, self.window_start_s):
             ip = m.interphase
             self.sum_eps_s += m.solids_fraction()
@@ -394,6 +422,8 @@ class ResultsWriter:
             self.rows = n1
             self._buffer = []
             self._profile_buffer = {k: [] for k in self.profiles}
+        if self.probes is not None:
+            self.probes.flush(f)
         self._write_means()
         f.flush()
 
@@ -420,8 +450,11 @@ class ResultsWriter:
         f = self.f
         m_rows = len(idx)
         r0, r1 = self.parcel_rows, self.parcel_rows + m_rows
-        for name, fld in (("x", pc.x), ("v", pc.v), ("d", pc.d)):
-            data = fld.to_numpy()[:n][idx].astype(np.float32)
+        fields = [("x", pc.x.to_numpy()), ("v", pc.v.to_numpy()), ("d", pc.d.to_numpy())]
+        if self.heat is not None:
+            fields.append(("T", self.heat.parcel_temperature()))
+        for name, arr in fields:
+            data = arr[:n][idx].astype(np.float32)
             ds = f[f"parcels/{name}"]
             ds.resize((r1,) + ds.shape[1:])
             ds[r0:r1] = data
@@ -448,6 +481,8 @@ class ResultsWriter:
                    "writer/wall_time_s": np.float64(wall),
                    "writer/sum_eps_s": self.sum_eps_s, "writer/sum_u_g": self.sum_u_g,
                    "writer/sum_s_vol": self.sum_s_vol, "writer/sum_s_vol_v": self.sum_s_vol_v})
+        if self.probes is not None:
+            st.update(self.probes.state())
         return st
 
     def _load_state(self, st: dict):
@@ -466,3 +501,5 @@ class ResultsWriter:
         self.wall_offset_s = float(st["writer/wall_time_s"])
         for k in ("sum_eps_s", "sum_u_g", "sum_s_vol", "sum_s_vol_v"):
             setattr(self, k, np.array(st[f"writer/{k}"], dtype=float))
+        if self.probes is not None:
+            self.probes.load_state(st)

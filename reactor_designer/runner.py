@@ -136,7 +136,7 @@ def _make_model(scene, arch, threads):
         raise RunError(str(exc)) from None
 
 
-MODEL_PREFIXES = ("gas/", "parcels/", "clock/", "ledger/", "effects/")
+MODEL_PREFIXES = ("gas/", "parcels/", "clock/", "ledger/", "effects/", "monitors/")
 
 
 def _model_arrays(arrays):
@@ -190,7 +190,23 @@ class _Progress:
             self.p = None
 
 
-def _simulate(out, plant_name, scene, model, run_meta, window_start, rule, resume_arrays, progress, warn):
+def _probe_set(plant, scene, model):
+    """The plant's probes on this model's grid (a RunError naming a probe that reads no gas
+    cell, before anything is written)."""
+    from .probes import ProbeError, ProbeSet, resolve_probes
+    if not plant.monitors.probes:
+        return None
+    sample_iv = min(scene.numerics.output_interval_s, scene.numerics.end_time_s) / SAMPLES_PER_OUTPUT
+    try:
+        resolved = resolve_probes(plant.monitors, scene.grid, model.geometry.fluid.astype(bool), sample_iv)
+    except ProbeError as exc:
+        raise RunError(str(exc)) from None
+    rho_p = scene.materials[0].density_kg_m3 if scene.materials else 0.0
+    return ProbeSet(resolved, rho_p)
+
+
+def _simulate(out, plant_name, scene, model, run_meta, window_start, rule, resume_arrays, progress, warn,
+              probes=None, cross_sections=()):
     from solver.simulation import (IterationInterval, Simulation, SimulationFailure, TimeInterval,
                                    WallTimeInterval)
     from .design import summarize
@@ -206,9 +222,10 @@ def _simulate(out, plant_name, scene, model, run_meta, window_start, rule, resum
             "effects": list(scene.physics.effects), "end_time_s": end, "averaging_rule": rule,
             "solids_density_kg_m3": rho_p, "sample_interval_s": sample_iv, "output_interval_s": out_iv,
             "gravity_m_s2": abs(float(scene.physics.gravity[2])),
-            "gas_density_kg_m3": scene.gas.density_kg_m3}
+            "gas_density_kg_m3": scene.gas.density_kg_m3, "solids_flow": model.solids_flow is not None,
+            "cross_section_heights_m": [float(z) for z in cross_sections]}
     res_path = out / RESULTS_NAME
-    writer = ResultsWriter(res_path, model, meta, sample_iv, window_start, resume_state=resume_arrays)
+    writer = ResultsWriter(res_path, model, meta, sample_iv, window_start, resume_state=resume_arrays, probes=probes)
     sim = Simulation(model, end)
     if resume_arrays is not None:
         sim.load_state(resume_arrays)
@@ -228,6 +245,10 @@ def _simulate(out, plant_name, scene, model, run_meta, window_start, rule, resum
     sim.add_callback("sample", writer.sample, TimeInterval(sample_iv), at_start=True)
     sim.add_callback("write", writer.flush, TimeInterval(out_iv), at_start=True)
     sim.add_callback("snapshot", writer.snapshot, TimeInterval(SNAPSHOT_EVERY_OUTPUTS * out_iv), at_start=True)
+    if probes is not None:
+        heat = next((e for e in model.effects if e.name == "heat_transfer"), None)
+        for k, (pr, _, iv) in enumerate(probes.items):
+            sim.add_callback(f"probe_{pr.name}", probes.sampler(k, heat), TimeInterval(iv), at_start=True)
     sim.add_callback("checkpoint", checkpoint, TimeInterval(ckpt_iv))
     sim.add_callback("checkpoint_wall", checkpoint, WallTimeInterval(CHECKPOINT_WALL_S))
     sim.add_callback("progress", bar.update, WallTimeInterval(0.25))
@@ -272,7 +293,11 @@ def _simulate(out, plant_name, scene, model, run_meta, window_start, rule, resum
     _write_json(run_meta, out / RUN_META)
     summary = summarize(res_path, run_meta)
     _write_json(summary, out / "summary.json")
-    write_report_xlsx(summary, out / "report.xlsx")
+    write_report_xlsx(summary, out / "report.xlsx", res_path)
+    for w in summary.get("warnings") or []:
+        warn(f"warning: {w}")
+    from .export_plots import write_pictures
+    write_pictures(summary, out, warn)
     if failure is not None:
         raise RunFailed(f"run stopped on a guard at step {failure['step']}, t = {failure['time_s']:.6g} s: "
                         f"{failure['what']} (summary written to {out}/summary.json)", summary)
@@ -325,10 +350,8 @@ def _run_one(plant_arg, out: Path, end_time_s, overrides, seed, init_from, arch,
             {"time_s": model.time_s, "start_time": datetime.datetime.now(datetime.timezone.utc).isoformat(
                 timespec="seconds")})
         run_meta.pop("failure", None)
-        if not progress:
-            pass
-        warn_fn = warn
-        return _simulate(out, plant.name, scene, model, run_meta, window_start, rule, resume_arrays, progress, warn_fn)
+        return _simulate(out, plant.name, scene, model, run_meta, window_start, rule, resume_arrays, progress, warn,
+                         _probe_set(plant, scene, model), plant.monitors.cross_sections)
 
     ov = dict(overrides or {})
     if seed is not None:
@@ -362,7 +385,10 @@ def _run_one(plant_arg, out: Path, end_time_s, overrides, seed, init_from, arch,
         model.solids_in_kg, model.cyclone_kg, model.solids_to_gas_kg = 0.0, 0.0, 0.0
         if model.solids_flow is not None:   # the feed and withdrawal owed restart with the run
             model.solids_flow.reset_ledger()
+        if model.flux_planes is not None:
+            model.flux_planes.reset()
         model.initial_solids_kg = model.solids_inventory_kg()
+    probes = _probe_set(plant, scene, model)
     plant_seed = int(plant.numerics.seed)
     run_meta = {
         "plant": plant.name,
@@ -374,7 +400,8 @@ def _run_one(plant_arg, out: Path, end_time_s, overrides, seed, init_from, arch,
     }
     out.mkdir(parents=True, exist_ok=True)
     _write_json(run_meta, out / RUN_META)
-    return _simulate(out, plant.name, scene, model, run_meta, window_start, rule, None, progress, warn)
+    return _simulate(out, plant.name, scene, model, run_meta, window_start, rule, None, progress, warn, probes,
+                     plant.monitors.cross_sections)
 
 
 def run_plant(plant, out_dir, end_time_s=None, *, overrides=None, seed=None, replicates: int = 1, init_from=None,
@@ -439,12 +466,13 @@ def _run_replicates(plant, out, end_time_s, overrides, seed, replicates, init_fr
                                       progress, warn))
     agg = aggregate_replicates(summaries, seeds)
     _write_json(agg, out / "summary.json")
-    write_report_xlsx(agg, out / "report.xlsx")
+    write_report_xlsx(agg, out / "report.xlsx", out / "replicate_0" / RESULTS_NAME)
     return agg
 
 
-def report_dir(run_dir) -> dict:
-    """Recompute ``summary.json`` and ``report.xlsx`` of a finished or interrupted run from its results."""
+def report_dir(run_dir, warn=_echo) -> dict:
+    """Recompute ``summary.json``, ``report.xlsx``, ``plots/`` and ``vtk/`` of a finished or
+    interrupted run from its results."""
     from .design import aggregate_replicates, summarize
     from .export import write_report_xlsx
     out = Path(run_dir)
@@ -454,14 +482,18 @@ def report_dir(run_dir) -> dict:
     meta = json.loads(meta_path.read_text())
     if "replicates" in meta:
         seeds = meta["replicates"]["seeds"]
-        sums = [report_dir(out / f"replicate_{k}") for k in range(len(seeds)) if (out / f"replicate_{k}" / RUN_META).is_file()]
+        sums = [report_dir(out / f"replicate_{k}", warn) for k in range(len(seeds)) if (out / f"replicate_{k}" / RUN_META).is_file()]
         if not sums:
             raise RunError(f"DIR: {str(out)!r} has no replicate with results yet")
         summary = aggregate_replicates(sums, seeds[: len(sums)])
-    else:
-        if not (out / RESULTS_NAME).is_file():
-            raise RunError(f"DIR: {str(out)!r} has no {RESULTS_NAME}")
-        summary = summarize(out / RESULTS_NAME, meta)
+        _write_json(summary, out / "summary.json")
+        write_report_xlsx(summary, out / "report.xlsx", out / "replicate_0" / RESULTS_NAME)
+        return summary
+    if not (out / RESULTS_NAME).is_file():
+        raise RunError(f"DIR: {str(out)!r} has no {RESULTS_NAME}")
+    summary = summarize(out / RESULTS_NAME, meta)
     _write_json(summary, out / "summary.json")
-    write_report_xlsx(summary, out / "report.xlsx")
+    write_report_xlsx(summary, out / "report.xlsx", out / RESULTS_NAME)
+    from .export_plots import write_pictures
+    write_pictures(summary, out, warn)
     return summary

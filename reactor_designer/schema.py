@@ -3,7 +3,7 @@
 Top-level keys of a plant (see README for a tour):
 
 ``name, kind, description, extends, sources, vessel, gas, gas_inlets, solids_inlets,
-solids_outlets, outlets, materials, initial_bed, physics, numerics``
+solids_outlets, outlets, materials, initial_bed, physics, numerics, monitors``
 
 After validation every dimensional attribute is an SI float (``inlet.temperature`` in K,
 ``outlet.pressure`` in Pa, ``material.size.mono`` in m, ...). Unknown keys are errors.
@@ -22,6 +22,7 @@ from .schema_base import Base
 from .schema_solids import (InitialBed, Lognormal, Material, SchedulePoint, SizeDistribution, SolidsInlet, SolidsOutlet,
                             check_schedule,
                             SpeciesProps)
+from .schema_monitors import Monitors
 from .schema_vessel import Location, Vessel
 
 __all__ = ["Plant", "GasComposition", "GasInlet", "SolidsInlet", "SolidsOutlet", "Outlet", "Material",
@@ -362,6 +363,7 @@ class Plant(Base):
     initial_bed: Optional[InitialBed] = None
     physics: Physics = Field(default_factory=Physics)
     numerics: Numerics
+    monitors: Monitors = Field(default_factory=Monitors)
 
     _raw: dict = PrivateAttr(default_factory=dict)
     _source: Any = PrivateAttr(default=None)

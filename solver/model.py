@@ -34,6 +34,7 @@ from .phase_timer import phase
 from .scene import Scene, SceneError
 from .parcels.solids_flow import SolidsFlow, inlet_parcels, schedule_mean
 from .solids.mppic import MPPIC
+from .monitors import FluxPlanes
 
 
 @dataclass
@@ -119,6 +120,7 @@ class Model:
         # predicted positions; after a step it is refreshed from the parcels when read
         self._fraction_stale = False
         self._phase_timer = None
+        self.flux_planes = None          # solver.monitors.FluxPlanes, made by _make_flux_planes
 
     @property
     def phase_timer(self):
@@ -155,6 +157,7 @@ class Model:
             if hasattr(e, "initialize"):
                 e.initialize(self)
         self.interphase.deposit()
+        self._make_flux_planes()
         self.gas.eps_g_prev.copy_from(self.gas.eps_g)
         p_ref, z_ref = self._reference_pressure()
         weight = self._solids_weight_per_height()
@@ -168,6 +171,13 @@ class Model:
         if self.solids_flow is not None:
             self.solids_flow.initialize()
         self._initialized = True
+
+    def _make_flux_planes(self):
+        """The flux planes' fields, allocated after the first kernel ran: Taichi has then
+        materialised the other fields' tree, whose layout (and so every cached kernel) stays
+        that of the same scene without flux planes."""
+        if self.scene.flux_planes and self.flux_planes is None:
+            self.flux_planes = FluxPlanes(self.scene, self.parcels)
 
     def _solids_weight_per_height(self):
         """Buoyant weight of the solids per unit height and unit area, per z layer (Pa/m)."""
@@ -203,9 +213,14 @@ class Model:
             ip.face_data(self.solids.tau)
         self.solids.removed_mass[None] = 0.0
         self.solids.removed_count[None] = 0
+        fp = self.flux_planes
+        if fp is not None:
+            fp.mark(self.parcels.n)
         with phase(t, "parcel_push"):
             self.solids.push(dt)
         self.solids.correct(dt)
+        if fp is not None:
+            fp.count(self.parcels.n)
         out_kg = float(self.solids.removed_mass[None])
         out_n = int(self.solids.removed_count[None])
         in_kg = cyclone_kg = 0.0
@@ -381,6 +396,8 @@ class Model:
         for e in self.effects:
             if hasattr(e, "state"):
                 st.update({f"effects/{e.name}/{k}": v for k, v in e.state().items()})
+        if self.flux_planes is not None:
+            st.update({f"monitors/flux_{k}": v for k, v in self.flux_planes.state().items()})
         return st
 
     def load_state(self, st: dict):
@@ -405,6 +422,10 @@ class Model:
             self.solids_flow.initialize()
             self.solids_flow.load_state({k.split("/", 1)[1]: v for k, v in st.items() if k.startswith("solids_flow/")})
         self._fraction_stale = True
+        self._make_flux_planes()
+        if self.flux_planes is not None:
+            self.flux_planes.load_state({k[len("monitors/flux_"):]: v for k, v in st.items()
+                                         if k.startswith("monitors/flux_")})
         for e in self.effects:
             if hasattr(e, "initialize"):
                 e.initialize(self)        # inlet values and set-up fields; the state overrides the rest

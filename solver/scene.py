@@ -18,7 +18,7 @@ __all__ = [
     "Grid", "Cylinder", "Cone", "Box", "Vessel", "PatchLocation", "GasInlet", "GasOutlet",
     "SolidsInlet", "SolidsOutlet", "SolidsMaterial", "InitialBed", "GasProperties",
     "DragSpec", "MPPICParams", "Physics", "Numerics", "Scene", "SceneError", "GasTables", "WallThermal",
-    "CokeKinetics",
+    "CokeKinetics", "FluxPlane",
 ]
 
 
@@ -379,6 +379,28 @@ class Numerics:
                      "must be >= 16 parcels")
 
 
+@dataclass(frozen=True)
+class FluxPlane:
+    """A plane normal to ``axis`` at ``position_m`` through which the solids mass flow is
+    counted (``solver.monitors``), over the rectangle ``lower``..``upper`` of the two other
+    coordinates (in axis order; None: the whole grid)."""
+
+    name: str
+    axis: int
+    position_m: float
+    lower: tuple[float, float] | None = None
+    upper: tuple[float, float] | None = None
+
+    def __post_init__(self):
+        w = f"monitors.flux_planes.{self.name}"
+        _require(self.axis in (0, 1, 2), f"{w}.axis", self.axis, "must be 0, 1 or 2 (x, y or z)")
+        _require(_finite(self.position_m), f"{w}.at", self.position_m, "must be a finite position")
+        _require((self.lower is None) == (self.upper is None), f"{w}.lower", self.lower, "needs upper too")
+        if self.lower is not None:
+            _require(len(self.lower) == 2 and len(self.upper) == 2 and all(u > l for l, u in zip(self.lower, self.upper)),
+                     f"{w}.upper", self.upper, "must be above lower in both in-plane coordinates")
+
+
 # --------------------------------------------------------------------------- scene
 @dataclass(frozen=True)
 class Scene:
@@ -394,6 +416,7 @@ class Scene:
     physics: Physics = field(default_factory=Physics)
     numerics: Numerics = field(default_factory=Numerics)
     name: str = "scene"
+    flux_planes: tuple[FluxPlane, ...] = ()
 
     def __post_init__(self):
         names = [m.name for m in self.materials]
@@ -402,6 +425,12 @@ class Scene:
                      f"is not a listed material ({', '.join(names) or 'none'})")
         for si in self.solids_inlets:
             _require(si.material in names, f"solids_inlets.{si.name}.material", si.material, "is not a listed material")
+        fnames = [f.name for f in self.flux_planes]
+        _require(len(fnames) == len(set(fnames)), "monitors.flux_planes", fnames, "names must be unique")
+        for fp in self.flux_planes:
+            lo, hi = self.grid.origin[fp.axis], self.grid.upper[fp.axis]
+            _require(lo < fp.position_m < hi, f"monitors.flux_planes.{fp.name}.at", fp.position_m,
+                     f"must lie inside the grid ({lo:g} to {hi:g} m along the axis)")
         pnames = [p.name for p in (*self.gas_inlets, *self.outlets)]
         _require(len(pnames) == len(set(pnames)), "patch names", pnames, "must be unique")
 

@@ -43,3 +43,60 @@ def test_dominant_frequency_of_a_noisy_drifting_sine():
     x = 5000.0 + 40.0 * t + 150.0 * np.sin(2 * np.pi * 2.3 * t + 0.4) + rng.normal(0.0, 60.0, t.size)
     assert dominant_frequency_Hz(t, x) == pytest.approx(2.3, abs=0.02)
     assert dominant_frequency_Hz(t[:5], x[:5]) is None
+
+
+def test_mser5_finds_the_end_of_a_start_up_transient():
+    """A pressure drop settling as 800 + 400 exp(-t / 0.5 s) with noise, sampled at 100 Hz
+    for 10 s: MSER-5 truncates between 1 and 3.5 s (the transient is under the noise, 20 Pa,
+    from 1.5 s on); a series stationary from the start is hardly truncated (< 10 % of it)."""
+    from reactor_designer.design_monitors import mser5_truncation, startup_check
+    rng = np.random.default_rng(5)
+    t = np.arange(0.0, 10.0, 0.01)
+    x = 800.0 + 400.0 * np.exp(-t / 0.5) + rng.normal(0.0, 20.0, t.size)
+    k = mser5_truncation(x)
+    assert 1.0 <= t[k] <= 3.5
+    assert startup_check(t, x, 0.5)["inside_window"] and not startup_check(t, x, 4.0)["inside_window"]
+    flat = 800.0 + rng.normal(0.0, 20.0, t.size)
+    assert mser5_truncation(flat) < 0.1 * t.size
+
+
+def _section_file(path, eps, uz, fluid):
+    import h5py
+    nx, ny = eps.shape
+    with h5py.File(path, "w") as f:
+        f["grid/origin"] = np.array([-0.5, -0.5, 0.0])
+        f["grid/cell_size"] = np.array([1.0 / nx, 1.0 / ny, 0.1])
+        f["grid/shape"] = np.array([nx, ny, 2])
+        f["grid/fluid"] = np.repeat(fluid[:, :, None], 2, axis=2)
+        f["fields/mean/eps_s"] = np.repeat(eps[:, :, None], 2, axis=2)
+        u = np.zeros((nx, ny, 2, 3))
+        u[..., 2] = uz[:, :, None]
+        f["fields/mean/u_g"] = u
+        f["fields/mean/n_samples"] = np.int64(10)
+
+
+def test_cross_section_radial_profile_and_maldistribution(tmp_path):
+    """A round section (40 x 40 cells inside r < 0.5 m) with solids fraction 0.1 + 0.3 (r/R)^2
+    (a dense annulus, a lean core) and a gas velocity 2 (1 - (r/R)^2): the rings' solids
+    fraction follows the law at their mid radius within the ring width's spread, the
+    section mean is the area mean of the law (0.1 + 0.3/2 = 0.25) within 2 %, and the
+    maldistribution factor equals the velocity's std/mean (analytic: 1/sqrt(3) for
+    1 - (r/R)^2 over a disc) within 3 %."""
+    import h5py
+    from reactor_designer.design_sections import cross_sections
+    n = 40
+    c = -0.5 + (np.arange(n) + 0.5) / n
+    X, Y = np.meshgrid(c, c, indexing="ij")
+    r = np.hypot(X, Y)
+    fluid = r < 0.5
+    s = (r / 0.5) ** 2
+    _section_file(tmp_path / "r.h5", np.where(fluid, 0.1 + 0.3 * s, 0.0), np.where(fluid, 2.0 * (1 - s), 0.0), fluid)
+    with h5py.File(tmp_path / "r.h5", "r") as f:
+        (sec,) = cross_sections(f, [0.05])
+    assert sec["solids_fraction_mean"] == pytest.approx(0.25, rel=0.02)
+    assert sec["gas_velocity_maldistribution"] == pytest.approx(1 / np.sqrt(3), rel=0.03)
+    for ring in sec["radial_profile"]:
+        half = 0.5 / 8
+        lo, hi = 0.1 + 0.3 * ((ring["r_m"] - half) / 0.5) ** 2, 0.1 + 0.3 * ((ring["r_m"] + half) / 0.5) ** 2
+        assert lo - 1e-9 <= ring["solids_fraction"] <= hi + 1e-9
+    assert sum(ring["cells"] for ring in sec["radial_profile"]) == int(fluid.sum())

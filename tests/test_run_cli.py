@@ -77,8 +77,83 @@ def test_run_writes_summary_results_and_report(base_run):
     assert all(math.isfinite(x) for x in finite_numbers(without_cost(s)))
     assert abs(s["mass_balance"]["gas"]["relative_error"]) < 1e-6
     xl = pd.read_excel(base_run / "report.xlsx", sheet_name=None)
-    assert set(xl) == {"summary", "axial_profile"}
-    assert len(xl["axial_profile"]) == len(s["axial_profile"])
+    assert list(xl) == ["Summary", "Axial profile", "Radial profiles", "Gas composition", "Balances", "Monitors",
+                        "Time series"]
+    assert len(xl["Axial profile"]) == len(s["axial_profile"])
+
+
+def test_report_xlsx_has_numeric_cells_and_a_unit_on_every_column(base_run):
+    """report.xlsx opens with openpyxl; every header names its unit ("name [unit]"); the
+    headline numbers are numeric cells equal to the summary's, with their batch-means
+    half-width beside them; the Time series sheet holds the series as numbers."""
+    import openpyxl
+    s = load(base_run)
+    wb = openpyxl.load_workbook(base_run / "report.xlsx")
+    for ws in wb.worksheets:
+        headers = [c.value for c in ws[1]]
+        assert headers and all(isinstance(h, str) and h.endswith("]") and " [" in h for h in headers), (ws.title, headers)
+    rows = {r[1].value: r for r in wb["Summary"].iter_rows(min_row=2) if r[0].value == "headline"}
+    for q in ("pressure_drop_Pa", "bed_height_m"):
+        value, hw = rows[q][2], rows[q][3]
+        assert value.data_type == "n" and value.value == pytest.approx(s[q], rel=1e-12)
+        assert hw.data_type == "n" and hw.value == pytest.approx(s["uncertainty"][q], rel=1e-12)
+    ts = wb["Time series"]
+    assert ts.max_row - 1 == len(h5py.File(base_run / "results.h5", "r")["series/time_s"])
+    assert all(c.data_type == "n" for c in ts[2])
+
+
+def test_images_are_written_and_non_empty_without_a_display(base_run):
+    """The run (its environment has no DISPLAY) writes the plots and the off-screen pyvista
+    renderings as non-empty PNG files, and VTK files of the mean fields and parcels."""
+    for name in ("axial_profile", "pressure_drop", "solids_fraction_slice", "parcels"):
+        data = (base_run / "plots" / f"{name}.png").read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000, name
+    import pyvista as pv
+    g = pv.read(base_run / "vtk" / "mean_fields.vti")
+    with h5py.File(base_run / "results.h5", "r") as f:
+        assert g.n_cells == int(np.prod(f["grid/shape"][...]))
+        eps = f["fields/mean/eps_s"][...]
+    fluid = g.cell_data["fluid"].astype(bool)
+    assert np.allclose(g.cell_data["solids_fraction"][fluid], eps.ravel(order="F")[fluid])
+    assert pv.read(base_run / "vtk" / "parcels_last.vtp").n_points > 0
+
+
+def test_flux_plane_balances_the_solids_mass_above_it(base_run):
+    """In the closed bed, the net mass up through the plane at z = 0.05 m between two parcel
+    snapshots (all parcels) equals the change of the solids mass above the plane (each
+    parcel counted once per crossing: conservation, not a sample)."""
+    with h5py.File(base_run / "results.h5", "r") as f:
+        meta = json.loads(f["run/meta_json"][()])
+        assert [p["name"] for p in meta["flux_planes"]] == ["bed_middle"]
+        t = f["series/time_s"][...]
+        up, down = f["series/flux_plane_up_total_kg"][:, 0], f["series/flux_plane_down_total_kg"][:, 0]
+        ts, off, stride = f["parcels/time_s"][...], f["parcels/offset"][...], f["parcels/stride"][...]
+        assert len(ts) >= 2 and np.all(stride == 1)
+        z = [f["parcels/x"][off[k]:off[k + 1], 2] for k in range(2)]
+        d = [f["parcels/d"][off[k]:off[k + 1]] for k in range(2)]
+    rho = 2500.0
+    above = [float(np.sum(rho * np.pi / 6 * d[k].astype(float) ** 3 * (z[k] > 0.05))) for k in range(2)]
+    w = load(base_run)["solids_inventory_kg"] / float(np.sum(rho * np.pi / 6 * d[0].astype(float) ** 3))
+    r0, r1 = (int(np.argmin(abs(t - ts[k]))) for k in range(2))
+    net_up = (up[r1] - down[r1]) - (up[r0] - down[r0])
+    assert up[r1] > 0 and down[r1] > 0
+    assert net_up == pytest.approx(w * (above[1] - above[0]), abs=1e-9 * w * above[0] + 1e-12)
+
+
+def test_probes_record_at_their_interval_and_match_the_mean_fields(base_run):
+    """Each probe has a row every interval from t = 0; the point probe's window mean of the
+    solids fraction equals the time-averaged field in its cell (the same samples)."""
+    s = load(base_run)
+    with h5py.File(base_run / "results.h5", "r") as f:
+        t_c = f["monitors/bed_centre/time_s"][...]
+        t_f = f["monitors/freeboard/time_s"][...]
+        assert np.allclose(np.diff(t_c), 0.01, atol=1e-12) and np.allclose(np.diff(t_f), 0.02, atol=1e-12)
+        assert f["monitors/freeboard/gas_velocity"].shape == (len(t_f), 3)
+        origin, h = f["grid/origin"][...], f["grid/cell_size"][...]
+        idx = tuple(int(np.floor((x - o) / hh)) for x, o, hh in zip((0.0, 0.0, 0.04), origin, h))
+        eps_cell = float(f["fields/mean/eps_s"][idx])
+    assert s["probes"]["bed_centre"]["solids_fraction"] == pytest.approx(eps_cell, rel=1e-12)
+    assert s["probes"]["lower_bed"]["bulk_density"] > 0
 
 
 def test_summary_numbers_equal_what_results_h5_holds(base_run):

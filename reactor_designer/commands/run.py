@@ -27,6 +27,7 @@ def register(app):
         threads: Optional[int] = typer.Option(None, "--threads", help="CPU threads (1 makes runs bit-reproducible)."),
     ) -> None:
         """Run a plant: writes DIR/summary.json, DIR/results.h5, DIR/report.xlsx and checkpoints."""
+        from ..export import headline_lines
         from ..runner import RunError, RunFailed, RunInterrupted, run_plant
         from ..templates import PlantError, parse_set
         try:
@@ -45,15 +46,19 @@ def register(app):
             fail(str(exc), code=130)
         if not quiet:
             typer.echo(f"{summary['plant']}: t = {summary['simulated_time_s']:.4g} s, "
-                       f"pressure drop {summary['pressure_drop_Pa']:.1f} Pa, bed height {summary['bed_height_m']:.4f} m, "
                        f"{summary['wall_time_s']:.1f} s wall -> {out}")
+            for line in headline_lines(summary):
+                typer.echo(f"  {line}")
 
     @app.command("report")
     def report_cmd(run_dir: Path = typer.Argument(..., help="A run folder (finished or interrupted).")) -> None:
-        """Recompute summary.json and report.xlsx of a run from its results.h5."""
+        """Recompute summary.json, report.xlsx, plots/ and vtk/ of a run from its results.h5."""
+        from ..export import headline_lines
         from ..runner import RunError, report_dir
         try:
             s = report_dir(run_dir)
         except RunError as exc:
             fail(str(exc))
-        typer.echo(f"{s['plant']}: summary.json and report.xlsx refreshed in {run_dir}")
+        typer.echo(f"{s['plant']}: summary.json, report.xlsx, plots/ and vtk/ refreshed in {run_dir}")
+        for line in headline_lines(s):
+            typer.echo(f"  {line}")

@@ -1,0 +1,207 @@
+"""Pictures and ParaView files of a run: ``DIR/plots/*.png`` and ``DIR/vtk/``.
+
+* ``plots/axial_profile.png``: bulk density (and gas and solids temperatures) against height;
+* ``plots/pressure_drop.png``: the pressure-drop time series, the averaging window marked,
+  and its spectrum (periodogram of the window, the dominant frequency marked);
+* ``plots/solids_fraction_slice.png``: a vertical slice through the axis of the
+  time-averaged solids fraction (pyvista, off-screen);
+* ``plots/parcels.png``: the last parcel snapshot, coloured by temperature with heat, else
+  by speed (pyvista, off-screen);
+* ``vtk/mean_fields.vti``: the time-averaged fields (solids fraction, gas and solids
+  velocity, gas-cell mask) as cell data on the grid; ``vtk/parcels_last.vtp``: the last
+  snapshot's parcels (diameter, velocity, temperature).
+
+Everything renders without a display (matplotlib's Agg, pyvista off-screen).
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["write_plots", "write_renderings", "write_vtk", "write_pictures"]
+
+
+def _atomic_png(fig_or_plotter, path: Path, pyvista_plotter: bool = False):
+    tmp = path.with_name(path.stem + ".tmp.png")
+    if pyvista_plotter:
+        fig_or_plotter.screenshot(str(tmp))
+        fig_or_plotter.close()
+    else:
+        fig_or_plotter.savefig(tmp, dpi=110)
+    os.replace(tmp, path)
+
+
+def write_plots(summary: dict, results_path, out_dir) -> list[Path]:
+    """The matplotlib figures (axial profile, pressure drop and its spectrum)."""
+    import matplotlib
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    from .results import open_results, read_series
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    prof = summary.get("axial_profile") or []
+    if prof:
+        z = [p["z_m"] for p in prof]
+        fig, ax = plt.subplots(1, 2 if "gas_temperature_K" in prof[0] else 1, figsize=(9, 5), squeeze=False)
+        ax[0][0].plot([p["bulk_density_kg_m3"] for p in prof], z, "o-")
+        ax[0][0].set_xlabel("bulk density [kg/m^3]")
+        ax[0][0].set_ylabel("height z [m]")
+        if summary.get("bed_height_m") is not None:
+            ax[0][0].axhline(summary["bed_height_m"], ls="--", c="grey", label="bed level")
+            ax[0][0].legend()
+        if "gas_temperature_K" in prof[0]:
+            for key, lab in (("gas_temperature_K", "gas"), ("solids_temperature_K", "solids")):
+                ax[0][1].plot([np.nan if p[key] is None else p[key] for p in prof], z, label=lab)
+            ax[0][1].set_xlabel("temperature [K]")
+            ax[0][1].legend()
+        fig.suptitle(f"{summary.get('plant')}: time-averaged axial profile")
+        fig.tight_layout()
+        _atomic_png(fig, out / "axial_profile.png")
+        plt.close(fig)
+        written.append(out / "axial_profile.png")
+    with open_results(results_path) as f:
+        s = read_series(f)
+    t, dp = s["time_s"], s["pressure_drop_Pa"]
+    if len(t) > 1:
+        t0, t1 = summary["averaging_window_s"]
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 7))
+        a1.plot(t, dp)
+        a1.axvspan(t0, t1, color="C1", alpha=0.15, label="averaging window")
+        a1.set_xlabel("time [s]")
+        a1.set_ylabel("pressure drop [Pa]")
+        a1.legend()
+        win = t > t0
+        x = dp[win]
+        if len(x) >= 8:
+            dt = float(np.median(np.diff(t[win])))
+            xd = x - np.polyval(np.polyfit(t[win], x, 1), t[win])
+            spec = np.abs(np.fft.rfft(xd * np.hanning(len(xd)))) ** 2
+            freq = np.fft.rfftfreq(len(xd), dt)
+            a2.semilogy(freq[1:], np.maximum(spec[1:], 1e-300))
+            fdom = summary.get("pressure_drop_dominant_frequency_Hz")
+            if fdom:
+                a2.axvline(fdom, ls="--", c="C3", label=f"dominant {fdom:.3g} Hz")
+                a2.legend()
+        a2.set_xlabel("frequency [Hz]")
+        a2.set_ylabel("power [Pa^2, arbitrary scale]")
+        fig.tight_layout()
+        _atomic_png(fig, out / "pressure_drop.png")
+        plt.close(fig)
+        written.append(out / "pressure_drop.png")
+    return written
+
+
+def _image_data(f):
+    import pyvista as pv
+    shape = f["grid/shape"][...]
+    g = pv.ImageData(dimensions=tuple(int(n) + 1 for n in shape), spacing=tuple(f["grid/cell_size"][...]),
+                     origin=tuple(f["grid/origin"][...]))
+    fluid = f["grid/fluid"][...].astype(bool)
+    g.cell_data["fluid"] = fluid.ravel(order="F").astype(np.uint8)
+    eps = f["fields/mean/eps_s"][...]
+    g.cell_data["solids_fraction"] = np.where(fluid, eps, np.nan).ravel(order="F")
+    for name in ("u_g", "u_s"):
+        v = f[f"fields/mean/{name}"][...]
+        g.cell_data["gas_velocity_m_s" if name == "u_g" else "solids_velocity_m_s"] = v.reshape(-1, 3, order="F")
+    return g
+
+
+def _last_snapshot(f):
+    n = len(f["parcels/time_s"])
+    if n == 0:
+        return None
+    off = f["parcels/offset"][...]
+    a, b = int(off[n - 1]), int(off[n])
+    snap = {k: f[f"parcels/{k}"][a:b] for k in ("x", "v", "d") if f"parcels/{k}" in f}
+    if "parcels/T" in f:
+        snap["T"] = f["parcels/T"][a:b]
+    snap["time_s"] = float(f["parcels/time_s"][n - 1])
+    return snap
+
+
+def write_vtk(results_path, out_dir) -> list[Path]:
+    """``mean_fields.vti`` and ``parcels_last.vtp`` for ParaView."""
+    import pyvista as pv
+
+    from .results import open_results
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    with open_results(results_path) as f:
+        g = _image_data(f)
+        snap = _last_snapshot(f)
+    tmp = out / "mean_fields.tmp.vti"
+    g.save(str(tmp))
+    os.replace(tmp, out / "mean_fields.vti")
+    written.append(out / "mean_fields.vti")
+    if snap is not None and len(snap["d"]):
+        cloud = pv.PolyData(np.asarray(snap["x"], dtype=float))
+        cloud.point_data["diameter_m"] = snap["d"]
+        cloud.point_data["velocity_m_s"] = snap["v"]
+        if "T" in snap:
+            cloud.point_data["temperature_K"] = snap["T"]
+        tmp = out / "parcels_last.tmp.vtp"
+        cloud.save(str(tmp))
+        os.replace(tmp, out / "parcels_last.vtp")
+        written.append(out / "parcels_last.vtp")
+    return written
+
+
+def write_renderings(results_path, out_dir) -> list[Path]:
+    """The two pyvista off-screen pictures (slice of the mean solids fraction, parcels)."""
+    import vtk
+    vtk.vtkLogger.SetStderrVerbosity(vtk.vtkLogger.VERBOSITY_OFF)   # no "bad X server" without a display
+    import pyvista as pv
+
+    from .results import open_results
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    with open_results(results_path) as f:
+        g = _image_data(f)
+        snap = _last_snapshot(f)
+    if np.isfinite(g.cell_data["solids_fraction"]).any():
+        pl = pv.Plotter(off_screen=True, window_size=(700, 900))
+        sl = g.slice(normal="y", origin=g.center)
+        pl.add_mesh(sl, scalars="solids_fraction", cmap="viridis", nan_opacity=0.0,
+                    scalar_bar_args={"title": "time-averaged solids fraction [-]"})
+        pl.view_xz()
+        _atomic_png(pl, out / "solids_fraction_slice.png", pyvista_plotter=True)
+        written.append(out / "solids_fraction_slice.png")
+    if snap is not None and len(snap["d"]):
+        cloud = pv.PolyData(np.asarray(snap["x"], dtype=float))
+        if "T" in snap:
+            cloud.point_data["temperature [K]"] = snap["T"]
+            name = "temperature [K]"
+        else:
+            cloud.point_data["speed [m/s]"] = np.linalg.norm(snap["v"], axis=1)
+            name = "speed [m/s]"
+        pl = pv.Plotter(off_screen=True, window_size=(700, 900))
+        pl.add_mesh(g.outline(), color="black")
+        pl.add_mesh(cloud, scalars=name, point_size=4, render_points_as_spheres=False,
+                    scalar_bar_args={"title": f"parcels at t = {snap['time_s']:.3g} s, {name}"})
+        pl.view_xz()
+        _atomic_png(pl, out / "parcels.png", pyvista_plotter=True)
+        written.append(out / "parcels.png")
+    return written
+
+
+def write_pictures(summary: dict, run_dir, warn=None) -> list[Path]:
+    """Plots, renderings and VTK files of a run folder; a failure here costs a warning, never
+    the summary (returns what was written)."""
+    run_dir = Path(run_dir)
+    res = run_dir / "results.h5"
+    written = []
+    for what, fn in (("plots", lambda: write_plots(summary, res, run_dir / "plots")),
+                     ("renderings", lambda: write_renderings(res, run_dir / "plots")),
+                     ("vtk", lambda: write_vtk(res, run_dir / "vtk"))):
+        try:
+            written += fn()
+        except Exception as exc:       # pictures are a convenience: the numbers are already written
+            if warn is not None:
+                warn(f"warning: {what} not written ({exc.__class__.__name__}: {str(exc).splitlines()[0] if str(exc) else ''})")
+    return written
