@@ -206,7 +206,7 @@ def _probe_set(plant, scene, model):
 
 
 def _simulate(out, plant_name, scene, model, run_meta, window_start, rule, resume_arrays, progress, warn,
-              probes=None, cross_sections=()):
+              probes=None, cross_sections=(), pictures=True):
     from solver.simulation import (IterationInterval, Simulation, SimulationFailure, TimeInterval,
                                    WallTimeInterval)
     from .design import summarize
@@ -296,8 +296,9 @@ def _simulate(out, plant_name, scene, model, run_meta, window_start, rule, resum
     write_report_xlsx(summary, out / "report.xlsx", res_path)
     for w in summary.get("warnings") or []:
         warn(f"warning: {w}")
-    from .export_plots import write_pictures
-    write_pictures(summary, out, warn)
+    if pictures:
+        from .export_plots import write_pictures
+        write_pictures(summary, out, warn)
     if failure is not None:
         raise RunFailed(f"run stopped on a guard at step {failure['step']}, t = {failure['time_s']:.6g} s: "
                         f"{failure['what']} (summary written to {out}/summary.json)", summary)
@@ -318,7 +319,8 @@ def _fresh_dir_ok(out: Path):
                        "(use --resume to continue a run there, or another folder)")
 
 
-def _run_one(plant_arg, out: Path, end_time_s, overrides, seed, init_from, arch, threads, resume, progress, warn):
+def _run_one(plant_arg, out: Path, end_time_s, overrides, seed, init_from, arch, threads, resume, progress, warn,
+             pictures=True):
     """One run (fresh, resumed or initialised from another run)."""
     resume_arrays = None
     if resume:
@@ -351,7 +353,7 @@ def _run_one(plant_arg, out: Path, end_time_s, overrides, seed, init_from, arch,
                 timespec="seconds")})
         run_meta.pop("failure", None)
         return _simulate(out, plant.name, scene, model, run_meta, window_start, rule, resume_arrays, progress, warn,
-                         _probe_set(plant, scene, model), plant.monitors.cross_sections)
+                         _probe_set(plant, scene, model), plant.monitors.cross_sections, pictures)
 
     ov = dict(overrides or {})
     if seed is not None:
@@ -401,12 +403,12 @@ def _run_one(plant_arg, out: Path, end_time_s, overrides, seed, init_from, arch,
     out.mkdir(parents=True, exist_ok=True)
     _write_json(run_meta, out / RUN_META)
     return _simulate(out, plant.name, scene, model, run_meta, window_start, rule, None, progress, warn, probes,
-                     plant.monitors.cross_sections)
+                     plant.monitors.cross_sections, pictures)
 
 
 def run_plant(plant, out_dir, end_time_s=None, *, overrides=None, seed=None, replicates: int = 1, init_from=None,
               arch: str = "cpu", threads: int | None = None, resume: bool = False, progress: bool = False,
-              warn=_echo) -> dict:
+              warn=_echo, pictures: bool = True) -> dict:
     """Run ``plant`` (a name, a path or a loaded plant) into ``out_dir``; returns the summary.
 
     Raises RunError (bad input, nothing written), RunFailed (a guard stopped it; summary
@@ -425,13 +427,14 @@ def run_plant(plant, out_dir, end_time_s=None, *, overrides=None, seed=None, rep
         raise RunError(f"--end-time: {end_time_s!r} must be a positive number of seconds")
     replicates = int(replicates)
     if replicates == 1 and not (resume and (out / "replicate_0").is_dir()):
-        return _run_one(plant, out, end_time_s, overrides, seed, init_from, arch, threads, resume, progress, warn)
+        return _run_one(plant, out, end_time_s, overrides, seed, init_from, arch, threads, resume, progress, warn,
+                        pictures)
     return _run_replicates(plant, out, end_time_s, overrides, seed, replicates, init_from, arch, threads, resume,
-                           progress, warn)
+                           progress, warn, pictures)
 
 
 def _run_replicates(plant, out, end_time_s, overrides, seed, replicates, init_from, arch, threads, resume,
-                    progress, warn):
+                    progress, warn, pictures=True):
     from .design import aggregate_replicates
     from .export import write_report_xlsx
     if resume:
@@ -457,13 +460,13 @@ def _run_replicates(plant, out, end_time_s, overrides, seed, replicates, init_fr
             summaries.append(json.loads((d / "summary.json").read_text()))
             continue
         if resume and has_checkpoint(d):
-            summaries.append(_run_one(None, d, None, None, None, None, arch, threads, True, progress, warn))
+            summaries.append(_run_one(None, d, None, None, None, None, arch, threads, True, progress, warn, pictures))
         else:
             if d.exists():
                 import shutil
                 shutil.rmtree(d)
             summaries.append(_run_one(plant, d, end_time_s, overrides, s, init_from, arch, threads, False,
-                                      progress, warn))
+                                      progress, warn, pictures))
     agg = aggregate_replicates(summaries, seeds)
     _write_json(agg, out / "summary.json")
     write_report_xlsx(agg, out / "report.xlsx", out / "replicate_0" / RESULTS_NAME)

@@ -25,6 +25,7 @@ def register(app):
         resume: bool = typer.Option(False, "--resume", help="Continue the run in --out from its last checkpoint."),
         quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
         threads: Optional[int] = typer.Option(None, "--threads", help="CPU threads (1 makes runs bit-reproducible)."),
+        no_pictures: bool = typer.Option(False, "--no-pictures", help="Skip DIR/plots/ and DIR/vtk/ (about 5 s)."),
     ) -> None:
         """Run a plant: writes DIR/summary.json, DIR/results.h5, DIR/report.xlsx and checkpoints."""
         from ..export import headline_lines
@@ -37,7 +38,7 @@ def register(app):
         try:
             summary = run_plant(plant, out, end_time, overrides=overrides, seed=seed, replicates=replicates,
                                 init_from=init_from, arch=arch, threads=threads, resume=resume,
-                                progress=not quiet)
+                                progress=not quiet, pictures=not no_pictures)
         except RunError as exc:
             fail(str(exc).splitlines())
         except RunFailed as exc:

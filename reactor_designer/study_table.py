@@ -1,0 +1,159 @@
+"""The study table: a row per case, its inputs, outputs with uncertainty, similarity groups.
+
+Columns: ``case``, ``status``, ``error``, per varied input ``<path>`` (as written) and
+``<path> [SI unit]`` (the validated plant's number), per output ``<q>`` and
+``<q>_uncertainty`` (the summary's batch-means half-width; across seeds with replicates,
+``<q>_uncertainty_seeds``), ``wall_time_s``, the similarity groups of
+``reactor_designer.similarity`` and each one's departure from the reference case
+(``<group>_departure``, and ``similarity_max_departure``). Written as ``study.csv``,
+``study.xlsx`` (units in the header row) and ``plots/<output>.png`` (each output against
+each varied input, error bars the 95 % half-widths).
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .similarity import GROUPS, departures, groups
+
+__all__ = ["study_rows", "write_tables", "COST_COLUMNS"]
+
+COST_COLUMNS = ("wall_time_s",)
+
+
+def _lookup(obj, dotted: str):
+    node = obj
+    for part in dotted.split("."):
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif isinstance(node, list):
+            node = next((x for x in node if getattr(x, "name", None) == part), None)
+        else:
+            node = getattr(node, part, None)
+        if node is None:
+            return None
+    return node
+
+
+def _number(v):
+    if isinstance(v, bool):
+        return None
+    if isinstance(v, (int, float)):
+        return float(v)
+    return None
+
+
+def _case_plant(plant_path, case):
+    """(validated plant, scene) of a case, or (None, None) with bad input."""
+    from .build import build_scene
+    from .templates import PlantError, load_plant
+    try:
+        p = load_plant(plant_path, case.overrides)
+        return p, build_scene(p)
+    except PlantError:
+        return None, None
+
+
+def study_rows(study, cases, out: Path, status: dict, plant_path) -> list[dict]:
+    rows, sims = [], {}
+    for c in cases:
+        st = status.get(c.name, {})
+        row = {"case": c.name, "status": st.get("status", "pending"), "error": st.get("error")}
+        plant, scene = _case_plant(plant_path, c)
+        for path, text in c.inputs.items():
+            row[path] = text
+            row[f"{path} [SI]"] = _number(_lookup(plant, path)) if plant is not None else None
+        summary = None
+        sp = out / c.name / "summary.json"
+        if sp.is_file():
+            try:
+                summary = json.loads(sp.read_text())
+            except ValueError:
+                summary = None
+        for q in study.outputs:
+            v = _lookup(summary, q) if summary is not None else None
+            row[q] = _number(v)
+            unc = (summary or {}).get("uncertainty") or {}
+            row[f"{q}_uncertainty"] = _number(unc.get(q))
+            if study.replicates > 1:
+                row[f"{q}_uncertainty_seeds"] = _number((unc.get("replicates") or {}).get(q))
+        row["wall_time_s"] = _number((summary or {}).get("wall_time_s"))
+        if plant is not None:
+            sims[c.name] = groups(plant, scene)
+            row.update({k: sims[c.name].get(k) for k in GROUPS})
+        rows.append(row)
+    ref_name = study.reference or cases[0].name
+    ref = sims.get(ref_name)
+    for row in rows:
+        dep = departures(sims[row["case"]], ref) if ref is not None and row["case"] in sims else {}
+        for k in GROUPS:
+            row[f"{k}_departure"] = dep.get(k)
+        row["similarity_max_departure"] = dep.get("max")
+        row["reference_case"] = ref_name
+    return rows
+
+
+_UNITS = {"case": "-", "status": "-", "error": "-", "reference_case": "-", "wall_time_s": "s"}
+
+
+def _unit(col: str) -> str:
+    from .export import unit_of
+    if col in _UNITS:
+        return _UNITS[col]
+    if col.endswith(" [SI]"):
+        return "SI"
+    base = col.replace("_uncertainty_seeds", "").replace("_uncertainty", "")
+    return unit_of(base)
+
+
+def _atomic(path: Path, write):
+    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def write_tables(study, cases, out: Path, status: dict, plant_path) -> pd.DataFrame:
+    """``study.csv``, ``study.xlsx`` and ``plots/`` from what the case folders hold now."""
+    df = pd.DataFrame(study_rows(study, cases, out, status, plant_path))
+    _atomic(out / "study.csv", lambda p: df.to_csv(p, index=False))
+    xl = df.rename(columns={c: f"{c} [{_unit(c)}]" for c in df.columns})
+
+    def write_xlsx(p):
+        from .export import _fit_columns
+        with pd.ExcelWriter(p, engine="openpyxl") as xw:
+            xl.to_excel(xw, sheet_name="Study", index=False)
+            _fit_columns(xw.sheets["Study"])
+    _atomic(out / "study.xlsx", write_xlsx)
+    _plots(study, cases, df, out / "plots")
+    return df
+
+
+def _plots(study, cases, df, out: Path):
+    import matplotlib
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+    inputs = [p for p in dict.fromkeys(k for c in cases for k in c.inputs)]
+    if not inputs or df.empty:
+        return
+    out.mkdir(parents=True, exist_ok=True)
+    for q in study.outputs:
+        if q not in df or not np.isfinite(pd.to_numeric(df[q], errors="coerce")).any():
+            continue
+        fig, axes = plt.subplots(1, len(inputs), figsize=(4.5 * len(inputs), 4), squeeze=False)
+        for ax, path in zip(axes[0], inputs):
+            x = pd.to_numeric(df.get(f"{path} [SI]"), errors="coerce")
+            y = pd.to_numeric(df[q], errors="coerce")
+            e = pd.to_numeric(df.get(f"{q}_uncertainty"), errors="coerce")
+            ok = np.isfinite(x) & np.isfinite(y)
+            ax.errorbar(x[ok], y[ok], yerr=np.where(np.isfinite(e[ok]), e[ok], 0.0), fmt="o", capsize=3)
+            ax.set_xlabel(f"{path} [SI]")
+            ax.set_ylabel(q)
+        fig.suptitle(f"{study.name}: {q}")
+        fig.tight_layout()
+        path = out / f"{q.replace('.', '_')}.png"
+        _atomic(path, lambda p: fig.savefig(p, dpi=100))
+        plt.close(fig)
