@@ -136,7 +136,8 @@ def _check_monitors(errors, plant) -> None:
             errors.append((f"{p}.at", "lies outside the vessel", RAW))
         if pr.kind == "plane" and outside((pr.position,), (AXES[pr.axis],)):
             errors.append((f"{p}.position", f"lies outside the vessel along {pr.axis}", RAW))
-        if pr.kind == "volume" and (outside(pr.upper, (0, 1, 2)) and outside(pr.lower, (0, 1, 2))):
+        if pr.kind == "volume" and any(pr.upper[a] < box[a][0] - G_TOL or pr.lower[a] > box[a][1] + G_TOL
+                                       for a in range(3)):
             errors.append((f"{p}.lower", "the box lies outside the vessel", RAW))
         for q in pr.quantities:
             need = PROBE_QUANTITIES[q][1]

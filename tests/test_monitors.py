@@ -85,6 +85,8 @@ monitors:
     ("{name: hot, kind: point, at: [0 m, 0 m, 0.1 m], quantities: [gas_temperature]}", "heat_transfer"),
     ("{name: flat, kind: plane, at: [0 m, 0 m, 0.1 m], quantities: [pressure]}", "monitors.probes"),
     ("{name: odd, kind: point, at: [0 m, 0 m, 0.1 m], quantities: [colour]}", "monitors.probes"),
+    ("{name: above, kind: volume, lower: [-0.05 m, -0.05 m, 0.5 m], upper: [0.05 m, 0.05 m, 0.6 m], "
+     "quantities: [pressure]}", "monitors.probes.above.lower"),
 ])
 def test_a_bad_monitor_is_refused_naming_its_field(tmp_path, probe, fragment):
     from reactor_designer import load_plant
@@ -94,3 +96,11 @@ def test_a_bad_monitor_is_refused_naming_its_field(tmp_path, probe, fragment):
     with pytest.raises(PlantError) as exc:
         load_plant(str(p))
     assert fragment in "\n".join(str(x) for x in exc.value.problems)
+
+
+def test_a_box_probe_larger_than_the_vessel_is_accepted(tmp_path):
+    from reactor_designer import load_plant
+    p = tmp_path / "plant.yaml"
+    p.write_text(MONITORED.format(extra="{name: all, kind: volume, lower: [-1 m, -1 m, -1 m], upper: [1 m, 1 m, 1 m], "
+                                        "quantities: [solids_fraction]}"))
+    assert [pr.name for pr in load_plant(str(p)).monitors.probes][-1] == "all"

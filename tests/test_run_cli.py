@@ -32,8 +32,10 @@ def cli(*args, check=None, timeout=600):
     return p
 
 
-def run_tiny(out, *extra, check=0):
-    return cli("run", "demo", "--out", out, *tiny_sets(), "--threads", "1", "--quiet", *extra, check=check)
+def run_tiny(out, *extra, check=0, pictures=False):
+    """The tiny demo through the CLI; pictures (5 s) only where a test looks at them."""
+    return cli("run", "demo", "--out", out, *tiny_sets(), "--threads", "1", "--quiet",
+               *(() if pictures else ("--no-pictures",)), *extra, check=check)
 
 
 def load(d):
@@ -58,7 +60,7 @@ def without_cost(s):
 @pytest.fixture(scope="module")
 def base_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "base"
-    run_tiny(out)
+    run_tiny(out, pictures=True)
     return out
 
 
@@ -218,7 +220,7 @@ def test_resume_after_sigkill_ends_with_the_same_summary(base_run, tmp_path):
     out = tmp_path / "killed"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen([sys.executable, "-m", "reactor_designer", "run", "demo", "--out", str(out),
-                             *tiny_sets(), "--threads", "1", "--quiet"],
+                             *tiny_sets(), "--threads", "1", "--quiet", "--no-pictures"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     ck = out / "checkpoints" / "checkpoint.h5"
     deadline = time.time() + 300
@@ -229,7 +231,7 @@ def test_resume_after_sigkill_ends_with_the_same_summary(base_run, tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert not (out / "summary.json").exists()
-    cli("run", "demo", "--out", out, "--resume", "--threads", "1", "--quiet", check=0)
+    cli("run", "demo", "--out", out, "--resume", "--threads", "1", "--quiet", "--no-pictures", check=0)
     assert without_cost(load(out)) == without_cost(load(base_run))
     with h5py.File(out / "results.h5", "r", libver="latest", swmr=True) as a, \
             h5py.File(base_run / "results.h5", "r", libver="latest", swmr=True) as b:
@@ -241,7 +243,7 @@ def test_resume_after_sigkill_ends_with_the_same_summary(base_run, tmp_path):
 def test_init_from_starts_at_time_zero_from_the_final_state(base_run, tmp_path):
     out = tmp_path / "from_base"
     cli("run", "demo", "--out", out, *tiny_sets(), "--end-time", "0.05", "--init-from", base_run,
-        "--threads", "1", "--quiet", check=0)
+        "--threads", "1", "--quiet", "--no-pictures", check=0)
     s = load(out)
     assert s["simulated_time_s"] == pytest.approx(0.05, abs=1e-15)
     assert s["provenance"]["init_from"] == str(base_run)
@@ -267,7 +269,7 @@ def test_end_time_before_the_averaging_window_averages_the_last_half(tmp_path):
 def test_python_run_entry_returns_the_summary(tmp_path):
     import reactor_designer as rd
     plant = rd.load_plant("demo", TINY)
-    s = rd.run(plant, tmp_path / "py", end_time_s=0.04)
+    s = rd.run(plant, tmp_path / "py", end_time_s=0.04, pictures=False)
     assert s == json.loads((tmp_path / "py" / "summary.json").read_text())
     assert s["simulated_time_s"] == pytest.approx(0.04, abs=1e-15)
 
@@ -297,7 +299,7 @@ def test_a_non_finite_step_stops_the_run_with_failure_in_the_summary(tmp_path, m
         return original(self, dt)
     monkeypatch.setattr(Model, "step", step)
     with pytest.raises(RunFailed):
-        rd.run(rd.load_plant("demo", TINY), tmp_path / "bad", end_time_s=0.04)
+        rd.run(rd.load_plant("demo", TINY), tmp_path / "bad", end_time_s=0.04, pictures=False)
     s = load(tmp_path / "bad")
     f = s["failure"]
     assert f["step"] == 6 and f["time_s"] > 0 and "non-finite" in f["what"]
@@ -307,7 +309,8 @@ def test_a_non_finite_step_stops_the_run_with_failure_in_the_summary(tmp_path, m
 
 def test_replicates_run_each_seed_and_report_the_spread(tmp_path):
     import reactor_designer as rd
-    s = rd.run("demo", tmp_path / "reps", end_time_s=0.04, overrides=dict(TINY), replicates=2, warn=lambda m: None)
+    s = rd.run("demo", tmp_path / "reps", end_time_s=0.04, overrides=dict(TINY), replicates=2, warn=lambda m: None,
+               pictures=False)
     assert s["replicates"]["seeds"] == [0, 1]
     for k in range(2):
         assert (tmp_path / "reps" / f"replicate_{k}" / "results.h5").is_file()
