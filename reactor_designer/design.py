@@ -161,7 +161,9 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
         prof = axial[: len(t)][win].mean(axis=0)
         z = f["grid/z_m"][...]
         temps = design_reactor.profile_means(f, win)
-        out.update(design_reactor.flue_gas(f, meta, before, len(t) - 1))
+        flue = design_reactor.flue_gas(f, meta, before, len(t) - 1)
+        flue_unc = flue.pop("_uncertainty", {})
+        out.update(flue)
         flux = design_monitors.flux_planes(f, meta, s, win, max(np.where(win)[0][0] - 1, 0), len(t) - 1)
         probes = design_monitors.probe_means(f, meta, t0)
         heights = meta.get("cross_section_heights_m") or design_sections.default_heights(
@@ -230,6 +232,7 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
     for q in ("gas_temperature_K", "solids_temperature_K"):
         if q in out:
             unc[q] = batch_means_half_width(s[q][win])
+    unc.update(flue_unc)       # per species, batch means of the batches' outflow composition
     unc["method"] = f"batch means ({N_BATCHES} batches), 95 % half-width of the time average"
     out["uncertainty"] = unc
     out["pressure_unconverged_steps"] = int(np.sum(s["pressure_unconverged_steps"]))

@@ -68,7 +68,30 @@ def flue_gas(f, meta, before: int, last: int) -> dict:
     wet = {s: _f(v) for s, v in zip(names, mol / mol.sum())}
     dry_mol = np.array([0.0 if s == "H2O" else v for s, v in zip(names, mol)])
     dry = {s: _f(v) for s, v in zip(names, dry_mol / dry_mol.sum()) if s != "H2O"} if dry_mol.sum() > 0 else {}
-    return {"flue_gas_mole_fractions": wet, "flue_gas_dry_mole_fractions": dry}
+    rows = np.maximum(np.diff(ds[before:last + 1], axis=0), 0.0) / M       # moles out per row
+    keep = np.array([s != "H2O" for s in names])
+    unc = {"flue_gas_mole_fractions": dict(zip(names, composition_half_widths(rows))),
+           "flue_gas_dry_mole_fractions": dict(zip([s for s in names if s != "H2O"],
+                                                   composition_half_widths(rows[:, keep])))}
+    return {"flue_gas_mole_fractions": wet, "flue_gas_dry_mole_fractions": dry, "_uncertainty": unc}
+
+
+def composition_half_widths(rows, n_batches: int = 10) -> list:
+    """95 % half-widths of a window's outflow mole fractions by batch means of a ratio: the
+    rows (moles out per species, one row per sample) cut into consecutive batches, each
+    batch's composition its summed moles over their total, t_{0.975, B-1} s_B / sqrt(B)."""
+    from .design import _t95
+    rows = np.asarray(rows, float)
+    b = min(n_batches, len(rows) // 2)
+    if b < 2 or rows.shape[1] == 0:
+        return [None] * rows.shape[1]
+    m = (len(rows) // b) * b
+    sums = rows[len(rows) - m:].reshape(b, -1, rows.shape[1]).sum(axis=1)
+    tot = sums.sum(axis=1, keepdims=True)
+    if not np.all(tot > 0):
+        return [None] * rows.shape[1]
+    x = sums / tot
+    return [_f(v) for v in _t95(b - 1) * x.std(axis=0, ddof=1) / np.sqrt(b)]
 
 
 def carbon_on_catalyst(s: dict, win, before: int, last: int) -> dict:

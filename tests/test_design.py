@@ -100,3 +100,21 @@ def test_cross_section_radial_profile_and_maldistribution(tmp_path):
         lo, hi = 0.1 + 0.3 * ((ring["r_m"] - half) / 0.5) ** 2, 0.1 + 0.3 * ((ring["r_m"] + half) / 0.5) ** 2
         assert lo - 1e-9 <= ring["solids_fraction"] <= hi + 1e-9
     assert sum(ring["cells"] for ring in sec["radial_profile"]) == int(fluid.sum())
+
+
+def test_flue_gas_composition_half_width_by_batch_means():
+    """400 rows of outflow whose O2 mole fraction scatters independently about 0.02 (sd
+    0.002) under a varying total flow: the batch-means half-width of the window's composition
+    is within a factor 2 of 1.96 sd / sqrt(n), covers the true 0.02, and a composition that
+    does not change has a half-width of round-off."""
+    from reactor_designer.design_reactor import composition_half_widths
+    rng = np.random.default_rng(8)
+    n = 400
+    x_o2 = 0.02 + rng.normal(0.0, 0.002, n)
+    total = 1.0 + 0.2 * rng.random(n)
+    rows = np.stack([x_o2 * total, (1 - x_o2) * total], axis=1)
+    hw = composition_half_widths(rows)
+    assert 0.5 <= hw[0] / (1.96 * 0.002 / np.sqrt(n)) <= 2.0
+    assert abs(rows[:, 0].sum() / rows.sum() - 0.02) <= hw[0]
+    steady = np.stack([0.02 * total, 0.98 * total], axis=1)
+    assert max(composition_half_widths(steady)) < 1e-15
