@@ -13,7 +13,7 @@ import numpy as np
 from . import design_monitors, design_reactor, design_sections
 from .results import open_results, read_meta, read_series
 
-__all__ = ["batch_means_half_width", "dominant_frequency_Hz", "summarize", "aggregate_replicates", "HEADLINE"]
+__all__ = ["batch_means_half_width", "dominant_frequency_Hz", "periodogram", "summarize", "aggregate_replicates", "HEADLINE"]
 
 HEADLINE = ("pressure_drop_Pa", "pressure_drop_rows_Pa", "bed_height_m", "solids_inventory_kg")
 N_BATCHES = 10
@@ -40,14 +40,9 @@ def batch_means_half_width(x, n_batches: int = N_BATCHES) -> float | None:
     return float(_t95(b - 1) * means.std(ddof=1) / math.sqrt(b))
 
 
-def dominant_frequency_Hz(t, x) -> float | None:
-    """Frequency of the highest peak of a series' periodogram (Hz; None if too short).
-
-    The series (uniform sample times ``t``) is detrended (its mean and linear drift removed)
-    and Hann-windowed; the peak is refined by a parabola through the three highest bins of the
-    log-spectrum, so a sine comes out within a fraction of the bin width 1/T. Bubbling-bed
-    pressure fluctuations peak at about 1-5 Hz (the bubble eruption frequency); resolving f
-    needs samples at least 2 f apart and a window of several periods."""
+def periodogram(t, x):
+    """(frequencies Hz, power) of a uniformly sampled series, detrended (mean and linear
+    drift removed) and Hann-windowed; None with fewer than 8 finite samples."""
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
     ok = np.isfinite(x)
@@ -58,8 +53,22 @@ def dominant_frequency_Hz(t, x) -> float | None:
     if not dt > 0:
         return None
     x = x - np.polyval(np.polyfit(t, x, 1), t)
-    spec = np.abs(np.fft.rfft(x * np.hanning(len(x)))) ** 2
-    freq = np.fft.rfftfreq(len(x), dt)
+    return np.fft.rfftfreq(len(x), dt), np.abs(np.fft.rfft(x * np.hanning(len(x)))) ** 2
+
+
+def dominant_frequency_Hz(t, x) -> float | None:
+    """Frequency of the highest peak of a series' periodogram (Hz; None if too short).
+
+    The series (uniform sample times ``t``) is detrended (its mean and linear drift removed)
+    and Hann-windowed; the peak is refined by a parabola through the three highest bins of the
+    log-spectrum, so a sine comes out within a fraction of the bin width 1/T. Bubbling-bed
+    pressure fluctuations peak at about 1-5 Hz (the bubble eruption frequency); resolving f
+    needs samples at least 2 f apart and a window of several periods."""
+    ps = periodogram(t, x)
+    if ps is None:
+        return None
+    freq, spec = ps
+    spec = spec.copy()
     spec[0] = 0.0
     k = int(np.argmax(spec))
     if spec[k] <= 0:
@@ -164,11 +173,11 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
         flue = design_reactor.flue_gas(f, meta, before, len(t) - 1)
         flue_unc = flue.pop("_uncertainty", {})
         out.update(flue)
-        flux = design_monitors.flux_planes(f, meta, s, win, max(np.where(win)[0][0] - 1, 0), len(t) - 1)
+        flux = design_monitors.flux_planes(f, meta, s, win, before, last)
         probes = design_monitors.probe_means(f, meta, t0)
-        heights = meta.get("cross_section_heights_m") or design_sections.default_heights(
-            float(z[0] - 0.5 * (z[1] - z[0])) if len(z) > 1 else float(z[0]),
-            float(z[-1] + 0.5 * (z[1] - z[0])) if len(z) > 1 else float(z[0]), out["bed_height_m"])
+        z_lo = float(f["grid/origin"][2])
+        z_hi = z_lo + float(f["grid/shape"][2]) * float(f["grid/cell_size"][2])
+        heights = meta.get("cross_section_heights_m") or design_sections.default_heights(z_lo, z_hi, out["bed_height_m"])
         out["cross_sections"] = design_sections.cross_sections(f, heights)
     if flux:
         out["flux_planes"] = flux

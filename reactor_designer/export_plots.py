@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["write_plots", "write_renderings", "write_vtk", "write_pictures"]
+__all__ = ["read_fields", "write_plots", "write_renderings", "write_vtk", "write_pictures"]
 
 
 def _atomic_png(fig_or_plotter, path: Path, pyvista_plotter: bool = False):
@@ -39,6 +39,7 @@ def write_plots(summary: dict, results_path, out_dir) -> list[Path]:
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
+    from .design import periodogram
     from .results import open_results, read_series
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -75,12 +76,9 @@ def write_plots(summary: dict, results_path, out_dir) -> list[Path]:
         a1.set_ylabel("pressure drop [Pa]")
         a1.legend()
         win = t > t0
-        x = dp[win]
-        if len(x) >= 8:
-            dt = float(np.median(np.diff(t[win])))
-            xd = x - np.polyval(np.polyfit(t[win], x, 1), t[win])
-            spec = np.abs(np.fft.rfft(xd * np.hanning(len(xd)))) ** 2
-            freq = np.fft.rfftfreq(len(xd), dt)
+        ps = periodogram(t[win], dp[win])
+        if ps is not None:
+            freq, spec = ps
             a2.semilogy(freq[1:], np.maximum(spec[1:], 1e-300))
             fdom = summary.get("pressure_drop_dominant_frequency_Hz")
             if fdom:
@@ -123,17 +121,20 @@ def _last_snapshot(f):
     return snap
 
 
-def write_vtk(results_path, out_dir) -> list[Path]:
-    """``mean_fields.vti`` and ``parcels_last.vtp`` for ParaView."""
-    import pyvista as pv
-
+def read_fields(results_path):
+    """(the mean fields as a pyvista ImageData, the last parcel snapshot or None)."""
     from .results import open_results
+    with open_results(results_path) as f:
+        return _image_data(f), _last_snapshot(f)
+
+
+def write_vtk(fields, out_dir) -> list[Path]:
+    """``mean_fields.vti`` and ``parcels_last.vtp`` for ParaView (``fields``: read_fields)."""
+    import pyvista as pv
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    with open_results(results_path) as f:
-        g = _image_data(f)
-        snap = _last_snapshot(f)
+    g, snap = fields
     tmp = out / "mean_fields.tmp.vti"
     g.save(str(tmp))
     os.replace(tmp, out / "mean_fields.vti")
@@ -151,19 +152,16 @@ def write_vtk(results_path, out_dir) -> list[Path]:
     return written
 
 
-def write_renderings(results_path, out_dir) -> list[Path]:
-    """The two pyvista off-screen pictures (slice of the mean solids fraction, parcels)."""
+def write_renderings(fields, out_dir) -> list[Path]:
+    """The two pyvista off-screen pictures (slice of the mean solids fraction, parcels;
+    ``fields``: read_fields)."""
     import vtk
     vtk.vtkLogger.SetStderrVerbosity(vtk.vtkLogger.VERBOSITY_OFF)   # no "bad X server" without a display
     import pyvista as pv
-
-    from .results import open_results
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    with open_results(results_path) as f:
-        g = _image_data(f)
-        snap = _last_snapshot(f)
+    g, snap = fields
     if np.isfinite(g.cell_data["solids_fraction"]).any():
         pl = pv.Plotter(off_screen=True, window_size=(700, 900))
         sl = g.slice(normal="y", origin=g.center)
@@ -195,13 +193,17 @@ def write_pictures(summary: dict, run_dir, warn=None) -> list[Path]:
     the summary (returns what was written)."""
     run_dir = Path(run_dir)
     res = run_dir / "results.h5"
-    written = []
-    for what, fn in (("plots", lambda: write_plots(summary, res, run_dir / "plots")),
-                     ("renderings", lambda: write_renderings(res, run_dir / "plots")),
-                     ("vtk", lambda: write_vtk(res, run_dir / "vtk"))):
+
+    def attempt(what, fn):
         try:
-            written += fn()
+            return fn()
         except Exception as exc:       # pictures are a convenience: the numbers are already written
             if warn is not None:
                 warn(f"warning: {what} not written ({exc.__class__.__name__}: {str(exc).splitlines()[0] if str(exc) else ''})")
+            return None
+    written = attempt("plots", lambda: write_plots(summary, res, run_dir / "plots")) or []
+    fields = attempt("renderings and vtk", lambda: read_fields(res))    # the file read once for both
+    if fields is not None:
+        written += attempt("renderings", lambda: write_renderings(fields, run_dir / "plots")) or []
+        written += attempt("vtk", lambda: write_vtk(fields, run_dir / "vtk")) or []
     return written

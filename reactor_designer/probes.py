@@ -132,10 +132,9 @@ class ProbeSet:
         if q == "pressure":
             return float(m.gas.p.to_numpy()[mask].mean())
         if q == "gas_velocity":
-            u = [m.gas.u[a].to_numpy() for a in range(3)]
-            centre = (0.5 * (u[0][:-1] + u[0][1:]), 0.5 * (u[1][:, :-1] + u[1][:, 1:]),
-                      0.5 * (u[2][:, :, :-1] + u[2][:, :, 1:]))
-            return [float(c[mask].mean()) for c in centre]
+            from .results import cell_centre_velocity
+            centre = cell_centre_velocity(m.gas)
+            return [float(centre[..., a][mask].mean()) for a in range(3)]
         if q == "gas_temperature":
             return float(heat.gas_temperature()[mask].mean())
         raise KeyError(q)

@@ -101,7 +101,7 @@ def read_series(f) -> dict:
     return {k: v[:n] for k, v in out.items()}
 
 
-def _cell_centre_velocity(gas) -> np.ndarray:
+def cell_centre_velocity(gas) -> np.ndarray:
     u = [gas.u[a].to_numpy() for a in range(3)]
     return np.stack([0.5 * (u[0][:-1] + u[0][1:]), 0.5 * (u[1][:, :-1] + u[1][:, 1:]),
                      0.5 * (u[2][:, :, :-1] + u[2][:, :, 1:])], axis=-1)
@@ -397,7 +397,7 @@ class ResultsWriter:
         if m.time_s > self.window_start_s + 1e-9 * max(1.0, self.window_start_s):
             ip = m.interphase
             self.sum_eps_s += m.solids_fraction()
-            self.sum_u_g += _cell_centre_velocity(m.gas)
+            self.sum_u_g += cell_centre_velocity(m.gas)
             self.sum_s_vol += ip.s_vol.to_numpy()
             self.sum_s_vol_v += ip.s_vol_v.to_numpy()
             if self.n_avg == 0:

@@ -341,7 +341,7 @@ def run_study(study_path, out_dir, workers: int | None = None, scheduler: str | 
               progress: bool = True, warn=None) -> dict:
     """Run every case not yet done; returns the status of every case. Writes the table
     after each case (``study_table.write_tables``)."""
-    from .study_table import write_tables
+    from .study_table import case_facts, write_tables
     warn = warn or (lambda m: print(m, file=sys.stderr, flush=True))
     study, plant_path = load_study(study_path)
     cases = study_cases(study)
@@ -353,9 +353,9 @@ def run_study(study_path, out_dir, workers: int | None = None, scheduler: str | 
         old = json.loads(prev.read_text())
         if old.get("name") != study.name:
             raise StudyError(f"--out: {str(out)!r} holds study {old.get('name')!r}, not {study.name!r}")
-    workers = int(workers or max(1, min(len(cases), (os.cpu_count() or 1))))
-    if workers < 1:
+    if workers is not None and int(workers) < 1:
         raise StudyError(f"--workers: {workers} must be >= 1")
+    workers = int(workers) if workers is not None else max(1, min(len(cases), os.cpu_count() or 1))
     out.mkdir(parents=True, exist_ok=True)
     from .export import write_json_atomic
     write_json_atomic({"name": study.name, "study_file": str(Path(study_path).resolve()), "plant_file": str(plant_path),
@@ -372,6 +372,7 @@ def run_study(study_path, out_dir, workers: int | None = None, scheduler: str | 
             todo.append(c)
     _write_status(status_path, status)
     end_time_s = float(study.end_time) if study.end_time is not None else None
+    facts = case_facts(cases, plant_path)        # each case's plant built once for the table
     submit, as_completed, close, threads = _executor(workers, scheduler, security)
     bar = _BatchProgress(len(cases), progress)
     done = sum(1 for c in cases if status.get(c.name, {}).get("status") == "done")
@@ -396,10 +397,10 @@ def run_study(study_path, out_dir, workers: int | None = None, scheduler: str | 
                 failed += 1
                 warn(f"case {r['name']}: {r['status']}: {r['error']}")
             _write_status(status_path, status)
-            write_tables(study, cases, out, status, plant_path)
+            write_tables(study, cases, out, status, facts)
             bar.update(done, running, failed, walls, workers)
     finally:
         bar.close()
         close()
-    write_tables(study, cases, out, status, plant_path)
+    write_tables(study, cases, out, status, facts)
     return status

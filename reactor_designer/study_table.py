@@ -20,7 +20,7 @@ import pandas as pd
 
 from .similarity import GROUPS, departures, groups
 
-__all__ = ["study_rows", "write_tables", "COST_COLUMNS"]
+__all__ = ["case_facts", "study_rows", "write_tables", "COST_COLUMNS"]
 
 COST_COLUMNS = ("wall_time_s",)
 
@@ -58,15 +58,25 @@ def _case_plant(plant_path, case):
         return None, None
 
 
-def study_rows(study, cases, out: Path, status: dict, plant_path) -> list[dict]:
+def case_facts(cases, plant_path) -> dict:
+    """Per case, what its plant file says (built once per batch): the varied inputs in SI
+    (``si``) and the similarity groups (``groups``; None with bad input)."""
+    facts = {}
+    for c in cases:
+        plant, scene = _case_plant(plant_path, c)
+        facts[c.name] = {"si": {p: _number(_lookup(plant, p)) if plant is not None else None for p in c.inputs},
+                         "groups": groups(plant, scene) if plant is not None else None}
+    return facts
+
+
+def study_rows(study, cases, out: Path, status: dict, facts: dict) -> list[dict]:
     rows, sims = [], {}
     for c in cases:
         st = status.get(c.name, {})
         row = {"case": c.name, "status": st.get("status", "pending"), "error": st.get("error")}
-        plant, scene = _case_plant(plant_path, c)
         for path, text in c.inputs.items():
             row[path] = text
-            row[f"{path} [SI]"] = _number(_lookup(plant, path)) if plant is not None else None
+            row[f"{path} [SI]"] = facts[c.name]["si"][path]
         summary = None
         sp = out / c.name / "summary.json"
         if sp.is_file():
@@ -82,8 +92,8 @@ def study_rows(study, cases, out: Path, status: dict, plant_path) -> list[dict]:
             if study.replicates > 1:
                 row[f"{q}_uncertainty_seeds"] = _number((unc.get("replicates") or {}).get(q))
         row["wall_time_s"] = _number((summary or {}).get("wall_time_s"))
-        if plant is not None:
-            sims[c.name] = groups(plant, scene)
+        if facts[c.name]["groups"] is not None:
+            sims[c.name] = facts[c.name]["groups"]
             row.update({k: sims[c.name].get(k) for k in GROUPS})
         rows.append(row)
     ref_name = study.reference or cases[0].name
@@ -116,9 +126,10 @@ def _atomic(path: Path, write):
     os.replace(tmp, path)
 
 
-def write_tables(study, cases, out: Path, status: dict, plant_path) -> pd.DataFrame:
-    """``study.csv``, ``study.xlsx`` and ``plots/`` from what the case folders hold now."""
-    df = pd.DataFrame(study_rows(study, cases, out, status, plant_path))
+def write_tables(study, cases, out: Path, status: dict, facts: dict) -> pd.DataFrame:
+    """``study.csv``, ``study.xlsx`` and ``plots/`` from what the case folders hold now
+    (``facts``: :func:`case_facts`)."""
+    df = pd.DataFrame(study_rows(study, cases, out, status, facts))
     _atomic(out / "study.csv", lambda p: df.to_csv(p, index=False))
     xl = df.rename(columns={c: f"{c} [{_unit(c)}]" for c in df.columns})
 

@@ -29,8 +29,6 @@ def register(app):
         from ..study import StudyError, run_study, security_from
         try:
             sec = security_from(tls_ca_file, tls_cert, tls_key)
-            if workers is not None and workers < 1:
-                raise StudyError(f"--workers: {workers} must be >= 1")
             status = run_study(study, out, workers=workers, scheduler=scheduler, security=sec, progress=not quiet)
         except StudyError as exc:
             fail(str(exc).splitlines())
