@@ -208,6 +208,21 @@ def _watch_parent(parent_pid: int):
         _watch_parent.started = True
 
 
+def _dask_share() -> int:
+    """Threads for a case on this Dask worker: the machine's cores over the task threads of
+    every worker on the same host (each may run a case at once)."""
+    try:
+        from urllib.parse import urlparse
+
+        from distributed import get_client, get_worker
+        host = urlparse(get_worker().address).hostname
+        info = get_client().scheduler_info()["workers"]
+        slots = sum(int(v.get("nthreads", 1)) for a, v in info.items() if urlparse(a).hostname == host)
+        return max(1, (os.cpu_count() or 1) // max(1, slots))
+    except Exception:
+        return 1
+
+
 def run_case(job: dict) -> dict:
     """Run (or resume) one case; never raises: returns ``{name, status, error, wall_s}``.
 
@@ -216,14 +231,8 @@ def run_case(job: dict) -> dict:
     out = Path(job["dir"])
     name = job["name"]
     threads = job.get("threads")
-    if threads is None:         # on a Dask worker: a share of its machine
-        try:
-            from distributed import get_worker
-            w = get_worker()
-            n = getattr(w, "nthreads", None) or getattr(getattr(w, "state", None), "nthreads", 1)
-            threads = max(1, (os.cpu_count() or 1) // max(1, int(n)))
-        except Exception:
-            threads = 1
+    if threads is None:         # on a remote Dask worker: a share of its machine
+        threads = _dask_share()
     if job.get("parent_pid"):
         _watch_parent(int(job["parent_pid"]))
     try:
@@ -319,8 +328,10 @@ def _executor(workers: int, scheduler: str | None, security):
         client.close()
         if cluster is not None:
             cluster.close()
+    # a local cluster's share is known here; a remote worker works out its own
+    threads = max(1, (os.cpu_count() or 1) // workers) if cluster is not None else None
     return (lambda fn, job: client.submit(fn, job, pure=False, key=f"case-{job['name']}-{time.time_ns()}")), \
-        as_completed, close, None
+        as_completed, close, threads
 
 
 def security_from(tls_ca: str | None, tls_cert: str | None, tls_key: str | None):
