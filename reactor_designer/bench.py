@@ -22,9 +22,10 @@ from __future__ import annotations
 import statistics
 import time
 
+from solver.solids import MODELS  # the solids models that run (no Taichi import)
+
 __all__ = ["bubbling_box_scene", "bench_one", "bench", "format_table", "format_phases", "MODELS"]
 
-MODELS = ("mppic",)
 D_P = 500e-6
 RHO_P = 2500.0
 U_MF = 0.19

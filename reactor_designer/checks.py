@@ -6,12 +6,19 @@ warnings ``(dotted_path, why)``. Checked:
 
 * names unique; materials and carrier gases referenced exist;
 * inlets, outlets and return points lie on or inside the vessel;
-* the initial bed fits in the vessel and starts below MP-PIC close pack;
+* the initial bed fits in the vessel; above MP-PIC close pack it warns (the packing
+  correction relaxes it in the first steps), above the densest sphere packing it is refused;
 * a solids inflow without a withdrawal (or the reverse) is an error unless
   ``initial_bed.changing_inventory: true``; mass flows that do not balance warn;
 * declared inlet and outlet pressures agree with the inventory's weight per area (warn
   beyond 20 %);
-* a parcel (as a sphere of its real particles) larger than a cell warns.
+* a parcel (as a sphere of its real particles) larger than a cell warns; one so large that
+  alone it would overpack a cell (diameter over the smallest cell size above
+  ``(6 eps_cp / pi)^(1/3)``, 1.05 at eps_cp 0.6) is refused, with the nearest valid
+  parcel count, weight or diameter and the cell size that would take it;
+* ``numerics.dt_min`` must let a step keep the CFL limit at the fastest gas inlet (the step
+  never goes below dt_min, so a larger one cannot resolve that flow): refused, with the
+  largest valid value; a ``dt_initial`` above that limit warns.
 """
 from __future__ import annotations
 
@@ -19,9 +26,16 @@ import math
 
 from .templates import _RAW as RAW
 
-__all__ = ["cross_check", "bed_span", "bed_mass", "parcel_weight", "RAW"]
+__all__ = ["cross_check", "bed_span", "bed_mass", "parcel_weight", "max_parcel_cell_ratio", "RAW"]
 
 G_TOL = 1e-9
+DENSEST_PACKING = math.pi / (3 * math.sqrt(2))   # 0.7405, face-centred cubic (Kepler; Hales 2005)
+
+
+def max_parcel_cell_ratio(eps_cp: float) -> float:
+    """The largest parcel diameter over cell size that can run: a parcel of diameter D at a
+    cell centre deposits pi/6 (D/h)^3 into that cell, which must not exceed close pack."""
+    return (6.0 * eps_cp / math.pi) ** (1.0 / 3.0)
 
 
 def _kpa(p: float) -> str:
@@ -205,9 +219,16 @@ def cross_check(plant, raw: dict | None = None):
         elif span[1] > v.z_top + G_TOL:
             errors.append(("initial_bed.height", f"reaches z = {span[1]:g} m, above the vessel top ({v.z_top:g} m)", RAW))
             span = None
-        if plant.physics.solids_model == "mppic" and bed.solids_fraction > plant.physics.mppic.eps_cp + 1e-12:
-            errors.append(("initial_bed.solids_fraction", f"is above close pack (physics.mppic.eps_cp = "
-                                                          f"{plant.physics.mppic.eps_cp:g}); start a bed below it", RAW))
+        if bed.solids_fraction > DENSEST_PACKING:
+            errors.append(("initial_bed.solids_fraction", f"is above {DENSEST_PACKING:.4f}, the densest packing of "
+                                                          f"equal spheres; use at most {DENSEST_PACKING:.4f} (close "
+                                                          f"pack physics.mppic.eps_cp = {plant.physics.mppic.eps_cp:g})",
+                           RAW))
+        elif plant.physics.solids_model == "mppic" and bed.solids_fraction > plant.physics.mppic.eps_cp + 1e-12:
+            warnings.append(("initial_bed.solids_fraction",
+                             f"{bed.solids_fraction:g} is above close pack (physics.mppic.eps_cp = "
+                             f"{plant.physics.mppic.eps_cp:g}): the packing correction relaxes the bed in the first "
+                             f"steps, moving parcels apart"))
 
     t_lo, t_hi = 200.0, 3500.0  # range of the gas data (Cantera gri30 NASA polynomials)
     temps = [(f"gas_inlets.{g.name}.temperature", g.temperature) for g in plant.gas_inlets]
@@ -275,8 +296,52 @@ def cross_check(plant, raw: dict | None = None):
             else:
                 d_parcel = d_mean * w ** (1 / 3)
                 h = min(n.cell_size)
-                if d_parcel > h * (1 + 1e-9):
+                limit = max_parcel_cell_ratio(plant.physics.mppic.eps_cp)
+                if d_parcel > limit * h * (1 + 1e-9):
+                    shrink = (limit * h / d_parcel) ** 3          # parcel volume factor that fits
+                    nearest = {"n_parcels": lambda: f"n_parcels >= {math.ceil(n.n_parcels / shrink)}",
+                               "parcel_weight": lambda: f"parcel_weight <= {w * shrink:.4g}",
+                               "parcel_diameter": lambda: f"parcel_diameter <= {limit * h * 1000:.4g} mm"}[key]()
+                    errors.append((f"numerics.{key}",
+                                   f"makes a parcel a sphere of {d_parcel * 1000:.3g} mm, {d_parcel / h:.3g} times the "
+                                   f"smallest cell ({h * 1000:.3g} mm): alone it would overpack a cell (at most "
+                                   f"{limit:.3g} cells, (6 eps_cp / pi)^(1/3)); use {nearest}, or cells of at least "
+                                   f"{d_parcel / limit * 1000:.3g} mm", RAW))
+                elif d_parcel > h * (1 + 1e-9):
                     warnings.append((f"numerics.{key}",
                                      f"makes a parcel ({w:.3g} particles of {d_mean * 1e6:.4g} um) a sphere of "
                                      f"{d_parcel * 1000:.3g} mm, larger than the smallest cell ({h * 1000:.3g} mm)"))
+    _check_time_step(errors, warnings, plant)
     return errors, warnings
+
+
+def _check_time_step(errors, warnings, plant):
+    """dt_min against the CFL limit of the fastest gas inlet (see the module docstring)."""
+    from . import properties
+    from .build import _flow_area, gas_inlet_mass_flow, inlet_pressure
+    n = plant.numerics
+    if n.cell_size is None or errors:
+        return
+    h = min(n.cell_size)
+    fastest = None
+    for g in plant.gas_inlets:
+        if not g.enabled:
+            continue
+        try:
+            rho = properties.density(properties.mass_fractions_of(g), g.temperature, inlet_pressure(plant, g))
+            speed = gas_inlet_mass_flow(plant, g) / (g.location.count * _flow_area(plant, g.location) * rho)
+        except Exception:       # a property the other checks refuse
+            continue
+        if speed > 0 and (fastest is None or speed > fastest[1]):
+            fastest = (g.name, speed)
+    if fastest is None:
+        return
+    dt_cfl = n.cfl * h / fastest[1]
+    why = (f"gas_inlets.{fastest[0]} enters at {fastest[1]:.3g} m/s: a step of {h * 1000:.3g} mm cells at "
+           f"cfl {n.cfl:g} is at most {dt_cfl:.3g} s")
+    if n.dt_min > dt_cfl * (1 + 1e-9):
+        errors.append(("numerics.dt_min", f"{n.dt_min:.3g} s cannot resolve the inflow ({why}); use dt_min <= "
+                                          f"{dt_cfl:.3g} s", RAW))
+    elif n.dt_initial > dt_cfl * (1 + 1e-9):
+        warnings.append(("numerics.dt_initial", f"{n.dt_initial:.3g} s is above the first step the inflow allows "
+                                                f"({why}); the guards will refuse and retry a first step too long"))

@@ -117,7 +117,7 @@ class ProbeSet:
 
         def sample(sim):
             m = sim.model
-            if sim.last_report is None and m.step_count > 0:
+            if sim.resumed_start:
                 return                  # a resumed run's start: that row is in the file
             row = {"time_s": m.time_s}
             for q in pr.quantities:
@@ -138,6 +138,10 @@ class ProbeSet:
         if q == "gas_temperature":
             return float(heat.gas_temperature()[mask].mean())
         raise KeyError(q)
+
+    def drop_buffer(self):
+        """Forget the rows sampled since the last flush (a run going back to its checkpoint)."""
+        self._buffer = {k: [] for k in self._buffer}
 
     # ------------------------------------------------------------------ checkpoint state
     def state(self) -> dict:

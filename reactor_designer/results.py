@@ -65,19 +65,20 @@ SERIES = (
     "energy_in_total_J", "energy_out_total_J", "energy_content_J", "gas_temperature_K", "solids_temperature_K",
     *(f"element_{e}_{q}" for e in ("C", "H", "O", "N") for q in ("in_total_kg", "out_total_kg", "content_kg")),
     "regenerated_solids_total_kg", "regenerated_carbon_total_kg", "bed_carbon_kg", "solids_to_gas_kg",
+    "solids_fraction_p999", "peak_solids_fraction",
 )
 #: columns of the heat and species effects: NaN in a run without them
 EFFECT_SERIES = SERIES[SERIES.index("energy_in_total_J"):SERIES.index("solids_to_gas_kg")]
 _LEDGER = ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "solids_in_kg", "cyclone_loading_kg",
            "solids_to_gas_kg", "pressure_iterations",
            "pressure_iterations_max", "pressure_unconverged_steps", "steps", "parcel_steps",
-           "solids_wall_impulse_Ns", "solids_stress_impulse_Ns")
+           "solids_wall_impulse_Ns", "solids_stress_impulse_Ns", "peak_solids_fraction")
 # series and ledger counters a file or checkpoint of an earlier version may lack (NaN rows,
 # counters from zero)
 _SERIES_ADDED = ("solids_wall_force_N", "solids_stress_force_N", "solids_in_kg", "cyclone_loading_kg",
-                 "solids_to_gas_kg") + EFFECT_SERIES
+                 "solids_to_gas_kg", "solids_fraction_p999", "peak_solids_fraction") + EFFECT_SERIES
 _LEDGER_ADDED = ("solids_wall_impulse_Ns", "solids_stress_impulse_Ns", "solids_in_kg", "cyclone_loading_kg",
-                 "solids_to_gas_kg")
+                 "solids_to_gas_kg", "peak_solids_fraction")
 _CHUNK = 1024
 
 
@@ -307,6 +308,17 @@ class ResultsWriter:
         self._open_swmr()
         self._write_means()
 
+    def rewind(self, st: dict):
+        """Back to a checkpoint of this run (a guard's retry, ``reactor_designer.recovery``):
+        the counters and sums of then, the rows written since dropped."""
+        self.close()
+        self._buffer = []
+        self._profile_buffer = {k: [] for k in self.profiles}
+        if self.probes is not None:
+            self.probes.drop_buffer()
+        self._load_state(st)
+        self._recreate_from_old()
+
     def close(self):
         if getattr(self, "f", None) is not None:
             self.f.flush()
@@ -334,6 +346,8 @@ class ResultsWriter:
         c["solids_to_gas_kg"] += r.solids_to_gas_kg
         c["pressure_iterations"] += r.pressure_iterations
         c["pressure_iterations_max"] = max(c["pressure_iterations_max"], r.pressure_iterations)
+        if math.isfinite(r.peak_solids_fraction):
+            c["peak_solids_fraction"] = max(c["peak_solids_fraction"], r.peak_solids_fraction)
         c["pressure_unconverged_steps"] += 0 if r.pressure_converged else 1
         c["steps"] += 1
         c["parcel_steps"] += self.model.parcels.n
@@ -352,7 +366,7 @@ class ResultsWriter:
     def sample(self, sim):
         """Every sample time: one row of the time series, and the time-average sums."""
         m = self.model
-        if sim.last_report is None and m.step_count > 0:
+        if sim.resumed_start:
             return  # a resumed run's start: that row is already in the file
         c, last = self.counters, self.at_last_row
         r = sim.last_report
@@ -373,6 +387,10 @@ class ResultsWriter:
             "steps": steps,
             "max_gas_speed_m_s": r.max_gas_speed_m_s if r else 0.0,
             "max_parcel_speed_m_s": r.max_parcel_speed_m_s if r else 0.0,
+            # the 99.9th percentile of the gas cells' solids fraction now, and the largest
+            # cell fraction after any step since the last row (the guards' peak)
+            "solids_fraction_p999": m.max_cell_solids_fraction(0.999),
+            "peak_solids_fraction": c["peak_solids_fraction"] if steps else m.max_cell_solids_fraction(1.0),
         }
         for k in ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "solids_in_kg", "cyclone_loading_kg",
                   "solids_to_gas_kg"):
@@ -381,6 +399,7 @@ class ResultsWriter:
         for k, key in (("solids_wall_force_N", "solids_wall_impulse_Ns"), ("solids_stress_force_N", "solids_stress_impulse_Ns")):
             row[k] = (c[key] - last[key]) / span if span > 0 else 0.0
         c["pressure_iterations_max"] = 0.0
+        c["peak_solids_fraction"] = 0.0
         self.at_last_row = dict(c)
         self._buffer.append([float(row[k]) for k in SERIES])
         self._profile_buffer["axial_solids_fraction"].append(np.asarray(prof, dtype=float))
@@ -442,7 +461,7 @@ class ResultsWriter:
         """A parcel snapshot: every ``stride``-th parcel, stride keeping it under the cap."""
         m = self.model
         n = m.parcels.n
-        if sim.last_report is None and m.step_count > 0:
+        if sim.resumed_start:
             return
         stride = max(1, math.ceil(n / self.max_snapshot_parcels)) if n else 1
         idx = np.arange(0, n, stride)

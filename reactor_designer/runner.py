@@ -26,6 +26,7 @@ import sys
 from pathlib import Path
 
 from . import __version__
+from .recovery import Recovery
 from .checkpoint import checkpoint_path, has_checkpoint, read_checkpoint, write_checkpoint
 from .results import RESULTS_NAME, ResultsWriter
 from .templates import ROOT, PlantError, load_plant
@@ -249,7 +250,8 @@ def _simulate(out, plant_name, scene, model, run_meta, window_start, rule, resum
         heat = next((e for e in model.effects if e.name == "heat_transfer"), None)
         for k, (pr, _, iv) in enumerate(probes.items):
             sim.add_callback(f"probe_{pr.name}", probes.sampler(k, heat), TimeInterval(iv), at_start=True)
-    sim.add_callback("checkpoint", checkpoint, TimeInterval(ckpt_iv))
+    # a fresh run keeps its start too, so that a guard's retry always has a checkpoint to go back to
+    sim.add_callback("checkpoint", checkpoint, TimeInterval(ckpt_iv), at_start=resume_arrays is None)
     sim.add_callback("checkpoint_wall", checkpoint, WallTimeInterval(CHECKPOINT_WALL_S))
     sim.add_callback("progress", bar.update, WallTimeInterval(0.25))
 
@@ -267,23 +269,28 @@ def _simulate(out, plant_name, scene, model, run_meta, window_start, rule, resum
         for sig in (signal.SIGINT, signal.SIGTERM):
             old[sig] = signal.signal(sig, handler)
     failure = None
+    recovery = Recovery(out, num.guard_retries, num.dt_min_s, warn)
     try:
-        sim.run()
-    except SimulationFailure as exc:
-        writer.flush()
-        failure = exc.as_dict()
-        vals = failure.get("values", {})
-        bad = [k for k, v in vals.items() if isinstance(v, float) and not math.isfinite(v)]
-        failure["field"] = bad[0] if bad else None
-        failure["cell"] = None           # the model does not report the cell yet
-        failure["values"] = {k: (v if not isinstance(v, float) or math.isfinite(v) else repr(v))
-                             for k, v in vals.items()}
-        failure["last_good_checkpoint"] = str(ck_path) if ck_path.exists() else None
+        while True:
+            try:
+                sim.run()
+                break
+            except SimulationFailure as exc:
+                plan = recovery.next_cap(exc, sim) if ck_path.exists() else None
+                if plan is None:
+                    writer.flush()       # the rows of the accepted steps stand
+                    failure = recovery.failure(exc, ck_path)
+                    break
+                _go_back(ck_path, model, sim, writer)
+                sim.limit_dt(*plan)
+                recovery.record_retry(exc, model.time_s, *plan)
     finally:
         for sig, h in old.items():
             signal.signal(sig, h)
         bar.close()
         writer.close()
+    if recovery.events:
+        run_meta["guard_retries"] = run_meta.get("guard_retries", []) + recovery.events
     if failure is not None:
         run_meta["failure"] = failure
     if sim.stop_reason == "interrupted":
@@ -306,6 +313,19 @@ def _simulate(out, plant_name, scene, model, run_meta, window_start, rule, resum
         raise RunInterrupted(f"interrupted at t = {model.time_s:.6g} s; continue with "
                              f"`reactor-designer run {plant_name} --out {out} --resume`", summary)
     return summary
+
+
+def _go_back(ck_path, model, sim, writer):
+    """A guard's retry: model, clock, random state and results rows back to the checkpoint
+    (the wall time spent since counts on)."""
+    arrays, ck_meta = read_checkpoint(ck_path)
+    wall_total = writer.wall_offset_s + sim.elapsed_wall_s
+    model.load_state(_model_arrays(arrays))
+    model.interphase.deposit()
+    _restore_rng(model, ck_meta)
+    sim.load_state(arrays)               # its rows are in the file: no start-of-run samples again
+    writer.rewind(arrays)
+    writer.wall_offset_s = wall_total       # the next run() call counts its elapsed time from 0
 
 
 def _main_thread():
@@ -390,12 +410,16 @@ def _run_one(plant_arg, out: Path, end_time_s, overrides, seed, init_from, arch,
         if model.flux_planes is not None:
             model.flux_planes.reset()
         model.initial_solids_kg = model.solids_inventory_kg()
+        model.mark_start()                   # the guards' reference: the settled bed it starts from
     probes = _probe_set(plant, scene, model)
     plant_seed = int(plant.numerics.seed)
+    # what --resume reloads: a plant loaded with overrides carries them (``plant._overrides``)
+    recorded = dict(getattr(plant, "_overrides", None) or {})
+    recorded.update(ov)
     run_meta = {
         "plant": plant.name,
         "config": {"plant_file": str(plant.source) if plant.source is not None else str(plant_arg),
-                   "overrides": {k: (v if isinstance(v, (int, float, bool)) else str(v)) for k, v in ov.items()},
+                   "overrides": {k: (v if isinstance(v, (int, float, bool)) else str(v)) for k, v in recorded.items()},
                    "seed": plant_seed, "end_time_s": end, "window_start_s": window_start, "averaging_rule": rule,
                    "init_from": str(init_from) if init_from else None},
         "provenance": _provenance(plant, ov, plant_seed, end, arch, threads, init_from),

@@ -307,6 +307,7 @@ class Numerics(Base):
     output_interval: PosTime = 0.05
     checkpoint_interval: Optional[PosTime] = None
     seed: NonNegInt = 0
+    guard_retries: NonNegInt = 3
 
     _cs = field_validator("cell_size", mode="before")(classmethod(lambda cls, v: _cell_size(v)))
 

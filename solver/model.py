@@ -11,12 +11,16 @@ A step, in order (MP-PIC; architecture.md):
    (predicted positions deposited, packing equation solved, parcels corrected, then what
    they still overpack relieved on their positions, ``solver.solids.close_pack``);
 4b. solids flowing through (``solver.parcels.solids_flow``, when the scene has solids
-   inlets or outlets): the cyclone return, withdrawals, then the inlets' new parcels;
+   inlets or outlets): the cyclone return, withdrawals, then the inlets' new parcels; when
+   parcels were fed or returned, the close-pack projection again (implicit stress), so a
+   feed into a packed bed does not overpack its port's cell until the next step;
 5. effects in their slots: gas scalars carried with the step's mass fluxes (enthalpy,
    mass fractions), then exchanges and sources (mass a reaction moves from the parcels to
    the gas enters the cell's gas density; the next pressure equation pushes it out); the
    equation of state refreshed;
-6. ledgers and guards: gas mass, solids mass, NaN and overpacking checks; next dt.
+6. ledgers and guards: gas mass, solids mass; one pass over the grid for the largest cell
+   solids fraction at the end of the step, the largest gas speed and non-finite gas values; ``check_step`` (``solver.guards``: NaN/Inf, a parcel moving
+   more than a cell, overpacking) tells the ``Simulation`` whether the step stands; next dt.
 
 The model opens no file and keeps no clock beyond ``time_s``/``step_count``: the
 ``Simulation`` owns stopping, schedules and writers.
@@ -35,6 +39,7 @@ from .scene import Scene, SceneError
 from .parcels.solids_flow import SolidsFlow, inlet_parcels, schedule_mean
 from .solids.mppic import MPPIC
 from .monitors import FluxPlanes
+from .guards import StepScan, check_step
 
 
 @dataclass
@@ -54,6 +59,8 @@ class StepReport:
     solids_in_kg: float = 0.0          # injected by the solids inlets
     cyclone_kg: float = 0.0            # solids that left with the gas (returned or not)
     solids_to_gas_kg: float = 0.0      # mass the effects moved from the parcels to the gas (burnt coke)
+    peak_solids_fraction: float = float("nan")   # the largest gas-cell solids fraction after the correction
+    nonfinite_gas: int = 0             # gas pressures and face velocities that are NaN or infinite
 
     @property
     def gas_imbalance_kg(self) -> float:
@@ -66,7 +73,8 @@ class Model:
     def __init__(self, scene: Scene):
         self.scene = scene
         effect_classes = effects_mod.check_effects(scene.physics.effects)   # refuse before allocating
-        if scene.physics.solids_model != "mppic":
+        from .solids import MODELS as solids_models
+        if scene.physics.solids_model not in solids_models:
             raise SceneError(f"physics.solids_model: {scene.physics.solids_model!r} is not available in this "
                              "version (mppic is; cghs and dem come with their issues)")
         from . import drag
@@ -121,6 +129,8 @@ class Model:
         self._fraction_stale = False
         self._phase_timer = None
         self.flux_planes = None          # solver.monitors.FluxPlanes, made by _make_flux_planes
+        self._scan = StepScan(self.gas, self.interphase)
+        self._start_peak = None          # the peak solids fraction of the state the run started from
 
     @property
     def phase_timer(self):
@@ -170,7 +180,22 @@ class Model:
         self.initial_solids_kg = self.parcels.mass_kg()
         if self.solids_flow is not None:
             self.solids_flow.initialize()
+        self.mark_start()
         self._initialized = True
+
+    def mark_start(self):
+        """Take the present state as the one the run starts from: its densest cell is what the
+        overpacking guard allows a bed started overpacked (``solver.guards``). Called by
+        ``initialize``, by ``load_state`` on a model not started yet (a resumed run), and by
+        whoever starts a run from a loaded state (``--init-from``); a retry's ``load_state``
+        keeps the run's own start."""
+        self._start_peak = self._peak_now()
+
+    def _peak_now(self) -> float:
+        """The largest gas-cell solids fraction of the parcels as they are now."""
+        self.interphase.deposit_volume()
+        self._fraction_stale = False
+        return self._scan()[0]
 
     def _make_flux_planes(self):
         """The flux planes' fields, allocated after the first kernel ran: Taichi has then
@@ -236,6 +261,18 @@ class Model:
             self.solids_in_kg += in_kg
             self.cyclone_kg += cyclone_kg
             resort = fl.injected_n > 0 or fl.returned_n > 0   # new or moved parcels: sort them into place
+            if resort and self.solids.projection is not None:
+                # parcels fed or returned where the bed is packed (a feed of voidage 0.4, a
+                # dipleg into a dense bed) overpack their cell until the next correction: the
+                # close-pack projection places them now, as it placed the others
+                with phase(t, "packing_project"):
+                    self.solids.projection.project()
+        # the implicit correction (and a projection after the solids flow) leaves the deposit
+        # at the parcels' final positions (withdrawn ones still counted: the peak errs high);
+        # the explicit one has none of its own. The gas is final (the effects write no velocity)
+        if self.solids.packing is None:
+            self.interphase.deposit_volume()
+        peak, vmax, bad_gas = self._scan()
         if self.effects:
             with phase(t, "effects"):
                 for e in self.effects:
@@ -255,15 +292,19 @@ class Model:
         if out_n or resort or self.step_count % self.scene.numerics.sort_interval_steps == 0:
             with phase(t, "sort"):
                 self.parcels.compact_and_sort()
-        vmax = self.gas_solver.max_velocity()
         report = StepReport(dt, led.inflow_kg, led.outflow_kg, led.accumulation_kg, led.iterations, led.converged,
                             out_kg, out_n, float(self.solids.max_speed[None]), float(self.solids.max_travel[None]),
-                            vmax, bool(np.isfinite(vmax) and np.isfinite(self.solids.max_speed[None])
+                            vmax, bool(bad_gas == 0 and np.isfinite(self.solids.max_speed[None])
                                        and self.solids.nonfinite[None] == 0 and np.isfinite(led.accumulation_kg)),
-                            in_kg, cyclone_kg, to_gas)
+                            in_kg, cyclone_kg, to_gas, peak, bad_gas)
         self.last_report = report
         self._fraction_stale = True
         return report
+
+    def check_step(self, report: StepReport):
+        """The guards' verdict on the step just taken (``solver.guards.check_step``): None if
+        it stands, else a ``GuardTrip`` saying what and where."""
+        return check_step(self, report, self._start_peak)
 
     def stable_dt(self, report: StepReport | None = None) -> float:
         """Next dt from gas CFL and parcel travel (< travel limit of a cell), within the limits."""
@@ -421,8 +462,11 @@ class Model:
         if self.solids_flow is not None:
             self.solids_flow.initialize()
             self.solids_flow.load_state({k.split("/", 1)[1]: v for k, v in st.items() if k.startswith("solids_flow/")})
-        self._fraction_stale = True
         self._make_flux_planes()
+        if self._start_peak is None:
+            self.mark_start()
+        else:
+            self._fraction_stale = True
         if self.flux_planes is not None:
             self.flux_planes.load_state({k[len("monitors/flux_"):]: v for k, v in st.items()
                                          if k.startswith("monitors/flux_")})

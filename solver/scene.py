@@ -362,6 +362,8 @@ class Numerics:
     output_interval_s: float = 0.05
     checkpoint_interval_s: float | None = None
     seed: int = 0
+    guard_retries: int = 3          # retries (smaller dt) of a step a guard refused, per episode
+
 
     def __post_init__(self):
         _require(self.end_time_s > 0, "numerics.end_time", self.end_time_s, "must be positive")

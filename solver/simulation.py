@@ -14,9 +14,14 @@ Schedules:
 * ``WallTimeInterval(s)``: when s wall-clock seconds have passed since it last fired.
 
 Stops: end time reached, wall-time limit, ``stop()`` called (by a callback, a signal
-handler...). A non-finite step raises :class:`SimulationFailure` (step, time, what); with
-``max_retries > 0`` the state before each step is kept and a failed step is retried with
-half the time step first.
+handler...). A step the model's guards refuse (``model.check_step``, ``solver.guards``: a
+non-finite value, a parcel moving more than a cell, overpacking) raises
+:class:`SimulationFailure` (step, time, what, and the guard's kind, phase, field, cell and
+values); with ``max_retries > 0`` the state before each step is kept in memory and a refused
+step is retried with half the time step first (a host copy of the whole state per step:
+about as dear as a small scene's step, so the design layer retries from its checkpoints
+instead, ``reactor_designer.recovery``). ``limit_dt(cap, until)`` holds the step at or
+below ``cap`` until the clock passes ``until`` (such a retry's smaller dt).
 """
 from __future__ import annotations
 
@@ -34,19 +39,35 @@ _EPS = 1e-12  # relative tolerance on times (output time reached)
 class SimulationFailure(RuntimeError):
     """A guard stopped the run: ``step``, ``time_s``, ``what`` (and ``values``, a dict)."""
 
-    def __init__(self, step: int, time_s: float, what: str, values: dict | None = None):
+    def __init__(self, step: int, time_s: float, what: str, values: dict | None = None, trip=None,
+                 dt_s: float | None = None):
         self.step, self.time_s, self.what, self.values = int(step), float(time_s), what, dict(values or {})
+        self.trip = trip                # solver.guards.GuardTrip, when a guard refused the step
+        self.dt_s = dt_s                # the refused step's dt
         super().__init__(f"step {self.step}, t = {self.time_s:.6g} s: {what}")
 
     def as_dict(self) -> dict:
-        return {"step": self.step, "time_s": self.time_s, "what": self.what, "values": self.values}
+        out = {"step": self.step, "time_s": self.time_s, "what": self.what, "values": dict(self.values),
+               "kind": None, "phase": None, "field": None, "cell": None, "dt_s": self.dt_s}
+        if self.trip is not None:
+            t = self.trip.as_dict()
+            out["values"].update(t.pop("values"))
+            t.pop("what")
+            out.update(t)
+        return out
 
 
-def _finite(report) -> bool:
-    """The model's own flag plus the step's ledger numbers (a NaN anywhere in the gas shows there)."""
+def _guard(model, report):
+    """The model's guards on the step (``solver.guards``); a model without them: finiteness."""
+    check = getattr(model, "check_step", None)
+    if check is not None:
+        return check(report)
+    from .guards import GuardTrip
     vals = (report.max_gas_speed_m_s, report.max_parcel_speed_m_s, report.gas_inflow_kg,
             report.gas_outflow_kg, report.gas_accumulation_kg, report.solids_out_kg)
-    return bool(report.finite) and all(math.isfinite(float(v)) for v in vals)
+    if bool(report.finite) and all(math.isfinite(float(v)) for v in vals):
+        return None
+    return GuardTrip("nonfinite", f"non-finite step (dt {report.dt_s:.3g} s)")
 
 
 # --------------------------------------------------------------------------- schedules
@@ -139,11 +160,15 @@ class Simulation:
             raise ValueError(f"end_time_s: {self.end_time_s!r} must be positive")
         self.next_dt_s = None          # the dt the next step will try (before landing on outputs)
         self.last_report = None
+        self._loaded = False
         self.stop_reason = None
         self._stop = False
         self.wall_time_s = 0.0         # wall time spent in run() (this process)
         self._t_wall0 = None
         self.steps_taken = 0           # steps in this process
+        self.retries_total = 0         # refused steps retried in memory (max_retries)
+        self.dt_cap_s = None           # limit_dt: the step at most this ...
+        self.dt_cap_until_s = None     # ... until the clock passes this
 
     # ---------------------------------------------------------------- callbacks
     def add_callback(self, name: str, func: Callable, schedule, at_start: bool = False, at_end: bool = False):
@@ -164,13 +189,32 @@ class Simulation:
             return self.wall_time_s
         return time.perf_counter() - self._t_wall0
 
+    def limit_dt(self, cap_s: float | None, until_s: float | None = None):
+        """Hold every step at or below ``cap_s`` until the clock passes ``until_s`` (None: lift it)."""
+        self.dt_cap_s = None if cap_s is None else float(cap_s)
+        self.dt_cap_until_s = None if cap_s is None else float(until_s if until_s is not None else math.inf)
+
     def state(self) -> dict:
         """Simulation-level state for checkpoints (the model's clock is in ``model.state()``)."""
-        return {"sim/next_dt_s": float(self.next_dt_s if self.next_dt_s is not None else self.model.dt_s)}
+        st = {"sim/next_dt_s": float(self.next_dt_s if self.next_dt_s is not None else self.model.dt_s)}
+        if self.dt_cap_s is not None:
+            st["sim/dt_cap_s"] = self.dt_cap_s
+            st["sim/dt_cap_until_s"] = self.dt_cap_until_s
+        return st
+
+    @property
+    def resumed_start(self) -> bool:
+        """True from ``load_state`` until the next step: the state is one a writer has
+        already recorded (a checkpoint), so start-of-run samples must not be taken again."""
+        return self._loaded and self.last_report is None
 
     def load_state(self, st: dict):
+        self._loaded = True
+        self.last_report = None
         if "sim/next_dt_s" in st:
             self.next_dt_s = float(st["sim/next_dt_s"])
+        if "sim/dt_cap_s" in st:
+            self.limit_dt(float(st["sim/dt_cap_s"]), float(st["sim/dt_cap_until_s"]))
 
     # ---------------------------------------------------------------- stepping
     def _landing_dt(self, dt: float) -> tuple[float, float | None]:
@@ -191,26 +235,35 @@ class Simulation:
         m = self.model
         if self.next_dt_s is None:
             self.next_dt_s = m.dt_s
-        dt, target = self._landing_dt(self.next_dt_s)
+        want = self.next_dt_s
+        if self.dt_cap_s is not None:
+            if m.time_s >= self.dt_cap_until_s:
+                self.limit_dt(None)
+            else:
+                want = min(want, self.dt_cap_s)
+        dt, target = self._landing_dt(want)
         attempt = 0
         snapshot = m.state() if self.max_retries > 0 else None
+        t0, step0 = m.time_s, m.step_count + 1
         while True:
             report = m.step(dt)
-            if _finite(report):
+            trip = _guard(m, report)
+            if trip is None:
                 break
-            what = (f"non-finite step (max gas speed {report.max_gas_speed_m_s!r} m/s, "
-                    f"max parcel speed {report.max_parcel_speed_m_s!r} m/s, dt {dt:.3g} s)")
             if attempt >= self.max_retries or snapshot is None:
-                raise SimulationFailure(m.step_count, m.time_s, what,
+                raise SimulationFailure(step0, t0, trip.what,
                                         {"dt_s": dt, "max_gas_speed_m_s": report.max_gas_speed_m_s,
                                          "max_parcel_speed_m_s": report.max_parcel_speed_m_s,
-                                         "retries": attempt})
+                                         "retries": attempt}, trip=trip, dt_s=dt)
             attempt += 1
+            self.retries_total += 1
             m.load_state(snapshot)
             dt, target = 0.5 * dt, None
         if target is not None:
             m.time_s = target       # land exactly (no round-off drift on output times)
         self.last_report = report
+        if self.dt_cap_s is not None:
+            m.dt_s = min(m.dt_s, dt)       # after a capped stretch dt grows back from the cap (x1.2 a step)
         self.next_dt_s = m.stable_dt(report)
         self.steps_taken += 1
 

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from reactor_designer.results import open_results, read_series
 from tiny import TINY, tiny_sets
 
 COST_KEYS = {"provenance", "wall_time_s", "ns_per_parcel_step"}
@@ -285,26 +286,79 @@ def test_pseudo2d_bed_pressure_drop_equals_its_weight_through_the_cli(tmp_path):
     assert s["pressure_drop_Pa"] == pytest.approx(weight, rel=0.03)
 
 
-def test_a_non_finite_step_stops_the_run_with_failure_in_the_summary(tmp_path, monkeypatch):
-    import reactor_designer as rd
-    from reactor_designer.runner import RunFailed
+def _plant_nan(monkeypatch, from_time_s, times=None):
+    """From ``from_time_s`` on, a NaN put into the gas pressure at cell (2, 2, 5) before a step
+    (each attempt, or only the first ``times``): a fault planted in the real state."""
     from solver.model import Model
     original = Model.step
+    planted = []
 
-    def step(self, dt):            # a real non-finite gas state from the 6th step on
-        if self.step_count == 5:
-            u = self.gas.u[2].to_numpy()
-            u[2, 2, 5] = np.inf
-            self.gas.u[2].from_numpy(u)
+    def step(self, dt):
+        if self.time_s >= from_time_s - 1e-12 and (times is None or len(planted) < times):
+            self.gas.p[2, 2, 5] = float("nan")
+            planted.append(self.time_s)
         return original(self, dt)
     monkeypatch.setattr(Model, "step", step)
+    return planted
+
+
+NAN_RUN = dict(TINY, **{"numerics.checkpoint_interval": "0.02 s", "numerics.output_interval": "0.01 s"})
+
+
+def test_planted_nan_is_retried_then_stops_cleanly_with_the_diagnostic_and_a_checkpoint_resume_continues(
+        tmp_path, monkeypatch):
+    """A NaN planted at every attempt from t = 0.03 s: the guard refuses the step, the run goes
+    back to the checkpoint of 0.02 s and retries with half the step, three times, then stops:
+    summary.json has the failure (step, time, cell, field, values), the checkpoint is the
+    intact one of 0.02 s, and ``run --resume`` (the fault gone) finishes the run."""
+    import reactor_designer as rd
+    from reactor_designer.checkpoint import checkpoint_path, read_checkpoint
+    from reactor_designer.runner import RunFailed
+    out = tmp_path / "bad"
+    planted = _plant_nan(monkeypatch, 0.03)
     with pytest.raises(RunFailed):
-        rd.run(rd.load_plant("demo", TINY), tmp_path / "bad", end_time_s=0.04, pictures=False)
-    s = load(tmp_path / "bad")
+        rd.run(rd.load_plant("demo", NAN_RUN), out, end_time_s=0.06, pictures=False)
+    s = load(out)
     f = s["failure"]
-    assert f["step"] == 6 and f["time_s"] > 0 and "non-finite" in f["what"]
-    assert f["field"] == "max_gas_speed_m_s" and f["last_good_checkpoint"] is None
-    assert (tmp_path / "bad" / "report.xlsx").is_file()
+    assert f["kind"] == "nonfinite" and f["phase"] == "gas solve" and "non-finite" in f["what"]
+    assert f["field"] == "gas pressure" and len(f["cell"]) == 3
+    assert f["time_s"] >= 0.03 - 1e-12 and f["step"] > 0 and f["retries"] == 3
+    assert f["values"]["non_finite_entries"]["gas/p"] > 0
+    # three retries, each from the checkpoint of 0.02 s with half the step refused before
+    r = s["guard_retries"]
+    assert len(r) == 3 and all(e["back_to_time_s"] == pytest.approx(0.02) for e in r)
+    caps = [e["dt_cap_s"] for e in r]
+    assert caps[1] == pytest.approx(caps[0] / 2) and caps[2] == pytest.approx(caps[1] / 2)
+    assert len(planted) == 4
+    log = (out / "run.log").read_text()
+    assert log.count("Retry ") == 3 and "the run stops" in log
+    # the checkpoint kept is the last good one: 0.02 s, every number finite
+    arrays, meta = read_checkpoint(checkpoint_path(out))
+    assert f["last_good_checkpoint"] == str(checkpoint_path(out))
+    assert meta["time_s"] == pytest.approx(0.02)
+    assert all(np.all(np.isfinite(v)) for k, v in arrays.items() if k.startswith(("gas/", "parcels/", "clock/")))
+    monkeypatch.undo()
+    s2 = rd.runner.run_plant(None, out, resume=True, pictures=False, warn=lambda m: None)
+    assert "failure" not in s2
+    with open_results(out / "results.h5") as f:
+        t = read_series(f)["time_s"]
+    assert t[-1] == pytest.approx(0.06) and np.all(np.diff(t) > 0)
+
+
+def test_a_transient_fault_is_retried_from_the_checkpoint_and_the_run_finishes(tmp_path, monkeypatch):
+    """One NaN (the first attempt after 0.005 s only): one retry from the checkpoint a fresh
+    run keeps at t = 0, then the run goes on to its end; its time series has each sample
+    time once (the start's rows are not taken again)."""
+    import reactor_designer as rd
+    out = tmp_path / "once"
+    _plant_nan(monkeypatch, 0.005, times=1)
+    s = rd.run(rd.load_plant("demo", NAN_RUN), out, end_time_s=0.06, pictures=False)
+    assert "failure" not in s
+    assert len(s["guard_retries"]) == 1 and s["guard_retries"][0]["back_to_time_s"] == 0.0
+    with open_results(out / "results.h5") as f:
+        t = read_series(f)["time_s"]
+    assert t[-1] == pytest.approx(0.06) and np.all(np.diff(t) > 0)
+    assert len(t) == len(np.unique(np.round(t, 9)))
 
 
 def test_replicates_run_each_seed_and_report_the_spread(tmp_path):

@@ -105,9 +105,67 @@ def test_non_finite_step_raises_simulation_failure_with_step_and_time(scene):
     with pytest.raises(SimulationFailure) as err:
         sim.run()
     f = err.value
-    assert f.step == 1 and f.time_s > 0 and "non-finite" in f.what
+    assert f.step == 1 and f.time_s == 0.0 and "non-finite" in f.what   # the refused step and its start
+    d = f.as_dict()
+    assert d["kind"] == "nonfinite" and d["phase"] == "gas solve"
+    assert d["field"].startswith("gas") and len(d["cell"]) == 3
+    assert all(0 <= c < n for c, n in zip(d["cell"], scene.grid.shape))
     assert f.values["retries"] == 2              # retried with smaller dt before giving up
     assert f.values["dt_s"] == pytest.approx(scene.numerics.dt_initial_s / 4)
+
+
+def test_a_parcel_moving_more_than_a_cell_is_refused_and_retried_with_half_the_step(scene):
+    """One parcel alone in the freeboard at 300 m/s upward: 1.5 cells (2 cm) in the first
+    step of 0.1 ms, refused; its retry at 0.05 ms moves it 0.75 cells and stands."""
+    g = scene.grid
+    st = None
+
+    def plant(m):
+        nonlocal st
+        st = m.parcels.to_numpy()
+        st["x"][0] = [g.origin[a] + (k + 0.5) * g.cell_size[a] for a, k in enumerate((2, 2, 8))]
+        st["v"][0] = (0.0, 0.0, 300.0)
+        m.parcels.from_numpy(st)
+    m = fresh(scene)
+    plant(m)
+    dt0 = scene.numerics.dt_initial_s
+    assert 300.0 * dt0 / min(scene.grid.cell_size) == pytest.approx(1.5)
+    sim = Simulation(m, end_time_s=dt0, max_retries=2)
+    reports = []
+    sim.add_callback("r", lambda s: reports.append(s.last_report), IterationInterval(1))
+    sim.run()
+    assert sim.retries_total == 1
+    assert reports[0].dt_s == pytest.approx(0.5 * dt0)
+    assert 0.5 < reports[0].max_parcel_travel_cells <= 1.0
+    m2 = fresh(scene)
+    plant(m2)
+    with pytest.raises(SimulationFailure) as err:       # no retries: the refusal names the parcel
+        Simulation(m2, end_time_s=dt0).run()
+    d = err.value.as_dict()
+    assert d["kind"] == "travel" and d["field"] == "parcel velocity" and d["values"]["parcel"] == 0
+    assert d["values"]["speed_m_s"] == pytest.approx(300.0, rel=0.01)
+
+
+def test_overpacking_is_refused_and_located_in_its_cell(scene):
+    """600 parcels put at the centre of one freeboard cell (solids fraction 18 there) after
+    the start, all at one point, which no correction of one step can spread below close pack
+    + 0.1: the step is refused as overpacking, in its retry too (a smaller step cannot undo
+    it), and the failure names that cell. (Sixty there, fraction 1.8, the correction relieves
+    within the step, and the step stands.)"""
+    m = fresh(scene)
+    g = scene.grid
+    cell = (2, 2, 10)
+    centre = [g.origin[a] + (cell[a] + 0.5) * g.cell_size[a] for a in range(3)]
+    st = m.parcels.to_numpy()
+    st["x"][:600] = centre
+    st["v"][:600] = 0.0
+    m.parcels.from_numpy(st)
+    with pytest.raises(SimulationFailure) as err:
+        Simulation(m, end_time_s=0.01, max_retries=1).run()
+    d = err.value.as_dict()
+    assert d["kind"] == "overpack" and d["field"] == "solids_fraction" and d["values"]["retries"] == 1
+    assert max(abs(c - k) for c, k in zip(d["cell"], cell)) <= 1
+    assert d["values"]["solids_fraction"] > scene.physics.mppic.eps_cp + 0.1
 
 
 def test_time_interval_next_time_is_strictly_after_now():

@@ -1,6 +1,7 @@
 """Validation: PlantError problems, merge rules, cross-checks, and random mutations of the
 shipped plant files that must never end in a traceback."""
 import copy
+import math
 import re
 
 import pytest
@@ -143,8 +144,19 @@ def test_declared_pressures_off_the_bed_weight_by_more_than_20_percent_warn():
 
 
 def test_parcel_larger_than_a_cell_warns():
-    p = rd.load_plant("demo", {"numerics.parcel_weight": 1e6})
+    # 8500 beads of 0.5 mm: a 10.2 mm sphere in 10 mm cells, below the refusal ratio 1.046
+    p = rd.load_plant("demo", {"numerics.parcel_weight": 8500})
     assert any("larger than the smallest cell" in w for w in p.warnings)
+
+
+def test_parcel_that_alone_would_overpack_a_cell_is_refused_with_the_nearest_valid_weight():
+    # 1e6 beads of 0.5 mm: a 50 mm sphere in 10 mm cells; (6 x 0.6 / pi)^(1/3) = 1.046 cells at most,
+    # so at most (1.046 x 10 / 0.5)^3 = 9.16e3 beads per parcel
+    (p,) = problems("demo", {"numerics.parcel_weight": 1e6})
+    limit = ((6 * 0.6 / math.pi) ** (1 / 3) * 10 / 0.5) ** 3
+    assert p.path == "numerics.parcel_weight" and "overpack a cell" in p.why
+    assert f"parcel_weight <= {limit:.4g}" in p.why
+    assert rd.load_plant("demo", {"numerics.parcel_weight": limit * 0.999})
 
 
 def test_more_parcels_than_particles_is_an_error():
