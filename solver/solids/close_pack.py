@@ -33,7 +33,7 @@ f32, f64 = ti.f32, ti.f64
 
 TRIGGER = 0.01       # a round runs while a cell is more than this above close pack
 TARGET = 0.005       # the excess counted is what lies more than this above close pack
-ROUNDS = 6           # at most this many rounds per step
+ROUNDS = 30          # at most this many rounds per step (README "What holds the bed up": 6 left a collapse at 0.64)
 ALPHA = 0.4          # step of the descent (see the module docstring)
 MAX_MOVE = 0.25      # at most this many cells per axis per round
 
