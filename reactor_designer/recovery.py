@@ -62,7 +62,8 @@ class Recovery:
         same = sim.dt_cap_s is not None and exc.time_s < sim.dt_cap_until_s
         self.in_episode = self.in_episode + 1 if same else 1
         if self.in_episode > self.retries:
-            self.stop_reason = f"{self.retries} retries with smaller steps did not get past it"
+            self.stop_reason = (f"{self.retries} retries with smaller steps did not get past it" if self.retries
+                                else "numerics.guard_retries is 0")
             return None
         cap = 0.5 * dt_fail
         if cap < self.dt_min_s:

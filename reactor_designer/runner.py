@@ -26,8 +26,8 @@ import sys
 from pathlib import Path
 
 from . import __version__
-from .recovery import Recovery
 from .checkpoint import checkpoint_path, has_checkpoint, read_checkpoint, write_checkpoint
+from .recovery import Recovery
 from .results import RESULTS_NAME, ResultsWriter
 from .templates import ROOT, PlantError, load_plant
 

@@ -3,8 +3,8 @@
 ``check_step(model, report)`` refuses a step (returns a :class:`GuardTrip`) when
 
 * it produced a number that is not finite: a parcel whose new velocity was NaN or infinite
-  (counted by the push), the gas's largest speed, or the gas ledger (a NaN anywhere in the gas
-  solve reaches the sums of its mass);
+  (counted by the push), a gas pressure or face velocity (counted by ``StepScan``), or the
+  gas ledger;
 * a parcel moved more than one cell (``max_parcel_travel_cells > 1``): the wall, outlet and
   periodic logic of the push assume at most one face crossed per axis, so such a step may
   carry a parcel through a wall;
@@ -32,8 +32,8 @@ per-step cost is one pass over the grid (``StepScan``: the peak solids fraction,
 largest gas speed and a count of non-finite gas values by their bits) and the push's
 counters.
 """
-import math
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -119,7 +119,7 @@ def check_step(model, report, start_peak: float | None = None) -> GuardTrip | No
     ``start_peak``: the largest cell solids fraction of the state the run started from."""
     ledger = (report.gas_inflow_kg, report.gas_outflow_kg, report.gas_accumulation_kg, report.solids_out_kg)
     speeds = (report.max_gas_speed_m_s, report.max_parcel_speed_m_s)
-    if not (report.finite and report.nonfinite_gas == 0 and all(_finite(v) for v in ledger + speeds)):
+    if not (report.finite and getattr(report, "nonfinite_gas", 0) == 0 and all(_finite(v) for v in ledger + speeds)):
         trip = GuardTrip("nonfinite", "")
         counts = _locate_nonfinite(model, trip)
         # the gas fields are written by the gas solve only, the effects' by the effects; the

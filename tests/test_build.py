@@ -48,7 +48,8 @@ def test_stacked_sections_become_solver_shapes_from_z_zero():
     assert isinstance(cone, sc.Cone) and (cone.r_bottom, cone.r_top) == pytest.approx((1.45, 2.0))
     assert isinstance(top, sc.Cylinder) and top.z_top == pytest.approx(20)
     assert s.grid.shape == (10, 10, 50)                      # the default 0.4 m cells
-    fine = rd.build_scene(rd.load_plant("fcc_regenerator_industrial", {"numerics.cell_size": "10 cm"}))
+    fine = rd.build_scene(rd.load_plant("fcc_regenerator_industrial", {"numerics.cell_size": "10 cm",
+                                                                       "numerics.n_parcels": 1500000}))
     assert fine.grid.shape == (40, 40, 200)                  # the documented overnight resolution
 
 

@@ -73,7 +73,7 @@ BAD = [
     ("demo", "materials.glass_beads.size={table: [[50 um, 0.5], [80 um, 0.4]]}", "materials.glass_beads.size"),
     ("demo", "materials.glass_beads.sphericity=1.5", "materials.glass_beads.sphericity"),
     ("demo", "materials.glass_beads.restitution=-0.1", "materials.glass_beads.restitution"),
-    ("demo", "initial_bed.solids_fraction=0.7", "initial_bed.solids_fraction"),
+    ("demo", "initial_bed.solids_fraction=0.8", "initial_bed.solids_fraction"),
     ("demo", "initial_bed.solids_fraction=1.5", "initial_bed.solids_fraction"),
     ("demo", "initial_bed.height=1 m", "initial_bed.height"),
     ("demo", "initial_bed.material=sand", "initial_bed.material"),
@@ -184,7 +184,8 @@ def test_set_without_equals_exits_1():
 
 
 def test_warnings_print_but_validation_passes():
-    r = invoke("validate", "demo", "--set", "numerics.n_parcels=100")
+    # 900 parcels: 1.02 cm spheres in 1 cm cells, larger than a cell but below the refusal (1.046 cells)
+    r = invoke("validate", "demo", "--set", "numerics.n_parcels=900")
     assert r.exit_code == 0
     assert "warning:" in r.output and "larger than the smallest cell" in r.output
 

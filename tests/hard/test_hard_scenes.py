@@ -19,7 +19,7 @@ from reactor_designer.results import open_results, read_series
 from solver.effects import REGISTRY
 from solver.solids import MODELS
 
-from hard_scenes import SCENES
+from hard_scenes import PLANTS, SCENES
 
 CLOSE_PACK_MARGIN = 0.02
 MASS_BALANCE_TOL = 0.005         # relative, over the run (gas, solids, elements)
@@ -98,7 +98,6 @@ def test_hard_scene_runs_stable_below_close_pack_with_balances_closed(scene, mod
 
 # --------------------------------------------------------------------------- refusals
 def _refusal(scene_plant, *sets):
-    from hard_scenes import PLANTS
     args = ["validate", str(PLANTS / f"{scene_plant}.yaml")]
     for s in sets:
         args += ["--set", s]
