@@ -85,7 +85,8 @@ class Recovery:
     def failure(self, exc, ck_path: Path) -> dict:
         """The ``failure`` entry of the summary for a refusal that ends the run."""
         f = exc.as_dict()
-        f["values"] = {k: _jsonable(v) for k, v in f.get("values", {}).items()}
+        # (the Simulation's own in-memory retries, none here, would read as a second count)
+        f["values"] = {k: _jsonable(v) for k, v in f.get("values", {}).items() if k != "retries"}
         f["retries"] = self.in_episode - 1 if self.in_episode else 0
         f["stopped_because"] = getattr(self, "stop_reason", "no checkpoint to go back to")
         f["last_good_checkpoint"] = str(ck_path) if ck_path.exists() else None

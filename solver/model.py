@@ -19,8 +19,9 @@ A step, in order (MP-PIC; architecture.md):
    the gas enters the cell's gas density; the next pressure equation pushes it out); the
    equation of state refreshed;
 6. ledgers and guards: gas mass, solids mass; one pass over the grid for the largest cell
-   solids fraction at the end of the step, the largest gas speed and non-finite gas values; ``check_step`` (``solver.guards``: NaN/Inf, a parcel moving
-   more than a cell, overpacking) tells the ``Simulation`` whether the step stands; next dt.
+   solids fraction at the end of the step, the largest gas speed and the non-finite gas
+   values; ``check_step`` (``solver.guards``: NaN/Inf, a parcel moving more than a cell,
+   overpacking) tells the ``Simulation`` whether the step stands; next dt.
 
 The model opens no file and keeps no clock beyond ``time_s``/``step_count``: the
 ``Simulation`` owns stopping, schedules and writers.
@@ -261,16 +262,17 @@ class Model:
             self.solids_in_kg += in_kg
             self.cyclone_kg += cyclone_kg
             resort = fl.injected_n > 0 or fl.returned_n > 0   # new or moved parcels: sort them into place
-            if resort and self.solids.projection is not None:
+            projection = getattr(self.solids, "projection", None)
+            if resort and projection is not None:
                 # parcels fed or returned where the bed is packed (a feed of voidage 0.4, a
                 # dipleg into a dense bed) overpack their cell until the next correction: the
                 # close-pack projection places them now, as it placed the others
                 with phase(t, "packing_project"):
-                    self.solids.projection.project()
+                    projection.project()
         # the implicit correction (and a projection after the solids flow) leaves the deposit
         # at the parcels' final positions (withdrawn ones still counted: the peak errs high);
         # the explicit one has none of its own. The gas is final (the effects write no velocity)
-        if self.solids.packing is None:
+        if getattr(self.solids, "packing", None) is None:
             self.interphase.deposit_volume()
         peak, vmax, bad_gas = self._scan()
         if self.effects:
