@@ -39,6 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 import taichi as ti
 
+from .scene_checks import _finite
+
 __all__ = ["GuardTrip", "StepScan", "check_step", "OVERPACK_MARGIN", "MAX_TRAVEL_CELLS"]
 
 OVERPACK_MARGIN = 0.1      # a step is refused if it leaves a cell this far above close pack
@@ -105,13 +107,6 @@ class StepScan:
         """(peak solids fraction, largest gas speed m/s, non-finite gas entries)."""
         v = self._scan()
         return float(v[0]), float(v[1]), int(v[2])
-
-
-def _finite(x) -> bool:
-    try:
-        return math.isfinite(float(x))
-    except (TypeError, ValueError):
-        return False
 
 
 def check_step(model, report, start_peak: float | None = None) -> GuardTrip | None:
