@@ -16,15 +16,24 @@ the figure is the median over repeats of wall / (steps * parcels). Then ``steps`
 steps with a ``solver.phase_timer.PhaseTimer`` give the share of each phase of the step
 (deposit, gas predictor, pressure solve, solid stress, parcel push, packing solve and
 correction, effects, sort), printed under each row.
+
+Each row also gives the memory of the model's Taichi fields per parcel of capacity and per
+grid cell (``solver.memory``) and, with ``floor=True`` (the default), the **floor** measured
+by the same timing on the same machine at the row's parcels per cell
+(``solver.floor``: sorted parcels, trilinear deposit, solid stress on the grid, trilinear
+interpolation, semi-implicit push, wall reflection, nothing else), and the row as a multiple
+of it (``x_floor``). With two sizes or more, ``scaling_exponent`` fits log(cost of a step)
+against log(parcels): 1 is linear.
 """
 from __future__ import annotations
 
+import math
 import statistics
 import time
 
 from solver.solids import MODELS  # the solids models that run (no Taichi import)
 
-__all__ = ["bubbling_box_scene", "bench_one", "bench", "format_table", "format_phases", "MODELS"]
+__all__ = ["bubbling_box_scene", "bench_one", "bench", "format_table", "format_phases", "scaling_exponent", "MODELS"]
 
 D_P = 500e-6
 RHO_P = 2500.0
@@ -65,24 +74,28 @@ def bubbling_box_scene(n_parcels: int, parcels_per_cell: float = 10.0, pressure_
 HEAT_AND_SPECIES = ("species", "heat_transfer")
 
 
-def _plant_scene(plant, n_parcels, effects=None):
+def _plant_scene(plant, n_parcels, effects=None, overrides=None):
     from .build import build_scene
     from .templates import load_plant
-    sets = {"numerics.n_parcels": int(n_parcels)}
+    sets = dict(overrides or {})
+    sets["numerics.n_parcels"] = int(n_parcels)
     if effects is not None:
         sets["physics.effects"] = list(effects)
     return build_scene(load_plant(plant, sets))
 
 
 def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 3, plant=None,
-              pressure_tolerance: float = 1e-8, effects=None) -> dict:
-    """One row; ``effects`` (with a plant) replaces the plant's ``physics.effects``."""
+              pressure_tolerance: float = 1e-8, effects=None, overrides=None) -> dict:
+    """One row; ``effects`` (with a plant) replaces the plant's ``physics.effects``, ``overrides``
+    (with a plant) are ``--set`` values (``{"numerics.cell_size": "10 cm"}``)."""
     from solver.model import Model
     from solver.phase_timer import PhaseTimer
-    scene = (_plant_scene(plant, n_parcels, effects) if plant
+    scene = (_plant_scene(plant, n_parcels, effects, overrides) if plant
              else bubbling_box_scene(n_parcels, pressure_tolerance=pressure_tolerance))
+    from solver.memory import field_bytes
     model = Model(scene)
     model.initialize()
+    memory = field_bytes(model)
     dt = model.dt_s
     t0 = time.perf_counter()
     for _ in range(warmup):
@@ -98,12 +111,15 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
     rounds = []
     packing = getattr(model.solids, "packing", None)
     projection = getattr(model.solids, "projection", None)
+    dts = []
+    walls = []
     for _ in range(repeats):
         ps = 0
         t0 = time.perf_counter()
         for _ in range(steps):
             n = model.parcels.n
             r = model.step(dt)
+            dts.append(r.dt_s)
             dt = model.stable_dt(r)
             ps += n
             iters.append(r.pressure_iterations)
@@ -111,7 +127,8 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
                 pack_iters.append(packing.last_iterations)
             if projection is not None:
                 rounds.append(projection.last_rounds)
-        per.append((time.perf_counter() - t0) * 1e9 / ps)
+        walls.append(time.perf_counter() - t0)
+        per.append(walls[-1] * 1e9 / ps)
     # the shares of the phases, in a pass of their own (the timer syncs around each phase)
     timer = PhaseTimer()
     model.phase_timer = timer
@@ -128,25 +145,44 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
             "projection_rounds": statistics.mean(rounds) if rounds else 0.0,
             "pressure_tolerance": scene.numerics.pressure_tolerance,
             "ms_per_step": statistics.median(per) * model.parcels.n * 1e-6, "dt_s": dt,
+            "mean_dt_ms": 1e3 * statistics.mean(dts),
+            # wall seconds per simulated second at the timed steps' mean dt
+            "wall_per_sim_s": statistics.median(walls) / (steps * statistics.mean(dts)),
             "effects": "+".join(scene.physics.effects) or "none",
+            "bytes_per_parcel": memory["bytes_per_parcel"], "bytes_per_cell": memory["bytes_per_cell"],
             "phase_shares": timer.shares()}
 
 
 def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20, warmup: int = 10,
           repeats: int = 3, arch: str = "cpu", threads: int | None = None, pressure_tolerance: float = 1e-8,
-          echo=None, compare_effects: bool = False) -> list[dict]:
+          echo=None, compare_effects: bool = False, floor: bool = True, overrides=None) -> list[dict]:
     import solver.runtime
     if model not in MODELS:
         raise ValueError(f"--model: {model!r} is not available (available: {', '.join(MODELS)})")
     if compare_effects and not plant:
         raise ValueError("--compare-effects: needs --plant (the bubbling box has no gas tables)")
-    solver.runtime.init(arch, threads=threads)
+    if overrides and not plant:
+        raise ValueError("--set: needs --plant (the bubbling box is fixed)")
+    memory = None
+    if arch in ("gpu", "cuda"):
+        from solver.memory import device_memory_GB
+        memory = device_memory_GB(int(1.2 * max(parcels)) + 16, int(max(parcels) / 5))
+    solver.runtime.init(arch, threads=threads, device_memory_GB=memory)
     variants = ((), HEAT_AND_SPECIES) if compare_effects else (None,)
     rows = []
     for n in parcels:
         for effects in variants:
-            row = bench_one(int(n), steps, warmup, repeats, plant, pressure_tolerance, effects)
+            row = bench_one(int(n), steps, warmup, repeats, plant, pressure_tolerance, effects, overrides)
             row.update(model=model, arch=arch, threads=threads)
+            if floor:
+                if effects in (None, ()) or not rows or "floor_ns" not in rows[-1]:
+                    from solver.floor import floor_ns_per_parcel_step
+                    fl = floor_ns_per_parcel_step(row["parcels"], row["parcels_per_cell"], steps=steps,
+                                                  repeats=repeats)
+                    row["floor_ns"] = fl["ns_per_parcel_step"]
+                else:
+                    row["floor_ns"] = rows[-1]["floor_ns"]
+                row["x_floor"] = row["ns_per_parcel_step"] / row["floor_ns"]
             rows.append(row)
             if echo:
                 echo(format_table([row], header=not rows[:-1]))
@@ -154,21 +190,39 @@ def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20,
         if compare_effects and echo:
             cold, hot = rows[-2]["ns_per_parcel_step"], rows[-1]["ns_per_parcel_step"]
             echo(f"  heat+species / cold flow: {hot / cold:.2f} x the cost per parcel-step")
+    if echo:
+        expo = scaling_exponent(rows)
+        if expo is not None:
+            echo(f"  scaling exponent (log cost of a step vs log parcels, {len(rows)} rows): {expo:.3f}")
     return rows
+
+
+def scaling_exponent(rows) -> float | None:
+    """Least-squares slope of log(cost of a step) against log(parcels) over rows of one
+    variant (the first effects set), or None with fewer than two sizes."""
+    first = rows[0]["effects"] if rows else None
+    pts = [(math.log(r["parcels"]), math.log(r["ns_per_parcel_step"] * r["parcels"]))
+           for r in rows if r["effects"] == first]
+    if len({x for x, _ in pts}) < 2:
+        return None
+    mx = sum(x for x, _ in pts) / len(pts)
+    my = sum(y for _, y in pts) / len(pts)
+    return sum((x - mx) * (y - my) for x, y in pts) / sum((x - mx) ** 2 for x, _ in pts)
 
 
 def format_table(rows, header=True) -> str:
     cols = [("model", "{}"), ("effects", "{}"), ("parcels", "{:d}"), ("grid", "{}"), ("parcels_per_cell", "{:.1f}"),
             ("steps", "{:d}"), ("repeats", "{:d}"), ("pressure_iterations", "{:.1f}"),
-            ("packing_iterations", "{:.1f}"), ("projection_rounds", "{:.2f}"), ("pressure_tolerance", "{:.0e}"), ("ms_per_step", "{:.1f}"), ("ns_min", "{:.1f}"),
-            ("ns_max", "{:.1f}"), ("ns_per_parcel_step", "{:.1f}")]
+            ("packing_iterations", "{:.1f}"), ("projection_rounds", "{:.2f}"), ("pressure_tolerance", "{:.0e}"), ("ms_per_step", "{:.1f}"), ("mean_dt_ms", "{:.3f}"), ("wall_per_sim_s", "{:.1f}"), ("ns_min", "{:.1f}"),
+            ("ns_max", "{:.1f}"), ("ns_per_parcel_step", "{:.1f}"), ("floor_ns", "{:.1f}"), ("x_floor", "{:.1f}"),
+            ("bytes_per_parcel", "{:.0f}"), ("bytes_per_cell", "{:.0f}")]
     lines = []
     if header:
         short = {"pressure_iterations": "p_iters", "packing_iterations": "pack_iters",
-                 "projection_rounds": "proj_rounds"}
+                 "projection_rounds": "proj_rounds", "wall_per_sim_s": "wall/sim_s", "bytes_per_parcel": "B/parcel", "bytes_per_cell": "B/cell"}
         lines.append("  ".join(f"{short.get(c, c):>12}" for c, _ in cols))
     for r in rows:
-        lines.append("  ".join(f"{f.format(r[c]):>12}" for c, f in cols))
+        lines.append("  ".join(f"{(f.format(r[c]) if c in r else '-'):>12}" for c, f in cols))
     return "\n".join(lines)
 
 

@@ -126,9 +126,17 @@ def _make_model(scene, arch, threads):
     from solver.model import Model
     from solver.scene import SceneError
     current = solver.runtime._state.get("arch")
+    memory = None
+    if str(arch).lower() in ("gpu", "cuda"):
+        # Taichi's CUDA backend reserves a fixed pool (1 GB by default): size it from the scene
+        from solver.memory import scene_device_memory_GB
+        try:
+            memory = scene_device_memory_GB(scene)
+        except SceneError as exc:
+            raise RunError(str(exc)) from None
     try:
         if not (threads is None and current is not None and current[0] == arch.lower()):
-            solver.runtime.init(arch, threads=threads)   # else: keep the process's Taichi as it is
+            solver.runtime.init(arch, threads=threads, device_memory_GB=memory)   # else: keep the process's Taichi
     except ValueError as exc:
         raise RunError(f"--arch: {exc}") from None
     try:

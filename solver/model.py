@@ -68,6 +68,23 @@ class StepReport:
         return self.gas_inflow_kg - self.gas_outflow_kg - self.gas_accumulation_kg
 
 
+def parcel_capacity(scene: Scene, seed) -> int:
+    """Parcels the store holds for ``scene`` with its initial beds seeded as ``seed``
+    (``seed_initial_beds``): ``numerics.parcel_capacity``, else the initial parcels times
+    ``parcel_capacity_factor`` plus what the solids inlets feed."""
+    num = scene.numerics
+    n0 = 0 if seed is None else len(seed["d"])
+    if num.parcel_capacity is not None:
+        if num.parcel_capacity < n0:
+            raise SceneError(f"numerics.parcel_capacity: {num.parcel_capacity} is below the initial bed's "
+                             f"{n0} parcels")
+        return int(num.parcel_capacity)
+    capacity = max(16, int(np.ceil(n0 * num.parcel_capacity_factor)) + 16)
+    if scene.solids_inlets:
+        capacity += inlet_parcels(scene, seed["mass_kg"] / n0 if n0 else 0.0, n0)
+    return capacity
+
+
 class Model:
     """Gas + parcels + solids model + effects for one Scene (Taichi must be initialised)."""
 
@@ -89,14 +106,7 @@ class Model:
         self._seed = seed_initial_beds(scene, self.geometry, self.rng)
         n0 = 0 if self._seed is None else len(self._seed["d"])
         self.initial_parcel_mass_kg = self._seed["mass_kg"] / n0 if n0 else 0.0
-        capacity = max(16, int(np.ceil(n0 * num.parcel_capacity_factor)) + 16)
-        if scene.solids_inlets:
-            capacity += inlet_parcels(scene, self.initial_parcel_mass_kg, n0)
-        if num.parcel_capacity is not None:
-            if num.parcel_capacity < n0:
-                raise SceneError(f"numerics.parcel_capacity: {num.parcel_capacity} is below the initial bed's "
-                                 f"{n0} parcels")
-            capacity = num.parcel_capacity
+        capacity = parcel_capacity(scene, self._seed)
         self.gas = GasFields(scene, self.geometry)
         self.gas_solver = GasSolver(self.gas, num.pressure_tolerance, num.max_pressure_iterations, "mg")
         self.parcels = ParcelStore(capacity, scene.grid.shape, scene.grid.origin, scene.grid.cell_size,

@@ -24,6 +24,9 @@ def register(app):
         tolerance: float = typer.Option(1e-8, "--pressure-tolerance", help="Relative tolerance of the pressure solve (box case)."),
         compare_effects: bool = typer.Option(False, "--compare-effects",
                                              help="With --plant: each size cold flow and with species + heat_transfer."),
+        sets: Optional[List[str]] = typer.Option(None, "--set", help="With --plant: override KEY=VALUE (repeatable), as for run."),
+        floor: bool = typer.Option(True, "--floor/--no-floor",
+                                   help="Also time the floor (solver.floor) at each row's parcels per cell."),
     ) -> None:
         """Throughput of whole solver steps on a closed bubbling bed (about 10 parcels per cell).
 
@@ -41,9 +44,14 @@ def register(app):
             fail(f"--arch: {arch!r} is not cpu or gpu")
         if compare_effects and plant is None:
             fail("--compare-effects: needs --plant (the bubbling box has no gas tables)")
+        overrides = None
+        if sets and plant is None:
+            fail("--set: needs --plant (the bubbling box is fixed)")
         if plant is not None:
-            from ..cli import load_or_fail
-            load_or_fail(plant)
+            from ..cli import load_or_fail, parse_set
+            load_or_fail(plant, sets)
+            overrides = parse_set(sets or [])
         rows = bench(ns, model=model, plant=plant, steps=steps, warmup=warmup, repeats=repeats, arch=arch,
-                     threads=threads, pressure_tolerance=tolerance, echo=typer.echo, compare_effects=compare_effects)
+                     threads=threads, pressure_tolerance=tolerance, echo=typer.echo, compare_effects=compare_effects,
+                     floor=floor, overrides=overrides)
         typer.echo(f"ns_per_parcel_step={rows[-1]['ns_per_parcel_step']:.6g}")

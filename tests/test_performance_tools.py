@@ -1,0 +1,48 @@
+"""The performance yardsticks (issue 16): the floor step, field memory, the device-memory size
+and the scaling fit; what they measure, not how fast (speed is the benchmarks' job)."""
+import math
+
+import numpy as np
+
+from reactor_designer.bench import bubbling_box_scene, scaling_exponent
+from solver.floor import FloorStep
+from solver.memory import (BUDGET_BYTES_PER_CELL, BUDGET_BYTES_PER_PARCEL, device_memory_GB, field_bytes,
+                           scene_device_memory_GB)
+from solver.model import Model
+
+
+def test_floor_step_conserves_the_solids_volume_and_keeps_the_parcels_in_the_box():
+    """The floor's deposit puts every parcel's volume on the grid (a closed box: the sum stays
+    the parcels' volume, to f32 round-off), and its push keeps the parcels inside the box."""
+    fs = FloorStep(3000, (6, 6, 12), 0.01)
+    vol = float(fs.vol.to_numpy().astype(np.float64).sum())
+    for _ in range(20):
+        fs.step(1e-3)
+    assert abs(fs.state_checksum() / vol - 1.0) < 1e-5
+    x = fs.x.to_numpy()
+    assert (x >= 0).all() and (x <= np.array(fs.upper)).all()
+
+
+def test_field_memory_per_parcel_is_the_store_layout():
+    """A cold-flow scene's parcels carry the store's documented 112 bytes (position f64 x3,
+    velocity, diameter, density, weight, drag rate, acceleration f32, cell i32, the sort
+    buffers; ``solver.parcels.store``), and per cell what the walk finds stays inside the
+    budgets that size a GPU's memory."""
+    m = Model(bubbling_box_scene(3000))
+    mem = field_bytes(m)
+    assert mem["bytes_per_parcel"] == 112
+    assert 0 < mem["bytes_per_cell"] <= BUDGET_BYTES_PER_CELL
+    assert mem["bytes_per_parcel"] <= BUDGET_BYTES_PER_PARCEL
+    # the device pool asked for a scene covers what its model allocates
+    assert scene_device_memory_GB(m.scene) * 1e9 >= mem["parcel_bytes"] + mem["cell_bytes"]
+    assert device_memory_GB(10**8, 10**6) > device_memory_GB(10**6, 10**4) >= 1.0
+
+
+def test_scaling_exponent_is_one_for_a_linear_cost():
+    """The fit of log(cost of a step) against log(parcels): a constant cost per parcel-step is
+    exponent 1, a cost per parcel growing as N^0.1 is 1.1."""
+    rows = [{"parcels": n, "ns_per_parcel_step": 500.0, "effects": "none"} for n in (10**5, 10**6, 4 * 10**6)]
+    assert math.isclose(scaling_exponent(rows), 1.0, abs_tol=1e-12)
+    rows = [dict(r, ns_per_parcel_step=500.0 * r["parcels"] ** 0.1) for r in rows]
+    assert math.isclose(scaling_exponent(rows), 1.1, abs_tol=1e-12)
+    assert scaling_exponent(rows[:1]) is None
