@@ -193,8 +193,8 @@ class ParcelStore:
 
     @ti.kernel
     def _scatter(self, n: ti.i32):
-        # one thread per parcel claims a slot in its cell's range (order within a cell is
-        # arbitrary on several threads; serialised when the run asks for determinism)
+        # a slot in its cell's range, parcels in index order on one thread (``serial_sort``)
+        ti.loop_config(serialize=self.serial_sort)
         for p in range(n):
             c = self.cell[p]
             if c >= 0:
@@ -256,3 +256,13 @@ class ParcelStore:
 
     def mass_kg(self) -> float:
         return float(self.total_mass(self.n)) if self.n else 0.0
+
+    @property
+    def serial_sort(self) -> bool:
+        """Whether the counting sort's scatter runs on one thread: on a CPU with few threads
+        (``runtime.serial_scatter``), where parcels then keep their index order within a
+        cell, so that the next deposits sum in the same order and a run repeats bit for bit
+        (on several threads the order within a cell depended on the threads' timing). On the
+        GPU the order within a cell stays arbitrary."""
+        from .. import runtime
+        return runtime.serial_scatter()
