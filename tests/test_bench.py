@@ -46,3 +46,15 @@ def test_bench_prints_phases_and_the_figure_last():
     lines = r.output.strip().splitlines()
     assert lines[-1].startswith("ns_per_parcel_step=") and float(lines[-1].split("=")[1]) > 0
     assert any(line.strip().startswith("phases (% of the step") and "pressure_solve" in line for line in lines)
+
+
+def test_bench_refuses_set_without_a_plant_and_validates_each_size_as_it_will_run():
+    """``--set`` needs ``--plant``; with one, each ``--parcels`` size is checked with the plant's
+    values as set: 5000 parcels in the FCC regenerator's 10 cm cells would each be a sphere
+    larger than a cell (refused, naming the field), before anything is built."""
+    r = CliRunner().invoke(cli.app, ["bench", "--set", "numerics.cell_size=2 cm"])
+    assert r.exit_code == 1 and "--set: needs --plant" in r.output
+    r = CliRunner().invoke(cli.app, ["bench", "--plant", "fcc_regenerator_industrial", "--set",
+                                     "numerics.cell_size=10 cm", "--parcels", "5000"])
+    assert r.exit_code == 1, r.output
+    assert "numerics.n_parcels" in r.output and "Traceback" not in r.output

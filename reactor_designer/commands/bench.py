@@ -49,8 +49,9 @@ def register(app):
             fail("--set: needs --plant (the bubbling box is fixed)")
         if plant is not None:
             from ..cli import load_or_fail, parse_set
-            load_or_fail(plant, sets)
             overrides = parse_set(sets or [])
+            for n in ns:     # each size as it will run: the parcel count decides the parcel size
+                load_or_fail(plant, list(sets or []) + [f"numerics.n_parcels={n}"])
         rows = bench(ns, model=model, plant=plant, steps=steps, warmup=warmup, repeats=repeats, arch=arch,
                      threads=threads, pressure_tolerance=tolerance, echo=typer.echo, compare_effects=compare_effects,
                      floor=floor, overrides=overrides)
