@@ -88,11 +88,11 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
               pressure_tolerance: float = 1e-8, effects=None, overrides=None) -> dict:
     """One row; ``effects`` (with a plant) replaces the plant's ``physics.effects``, ``overrides``
     (with a plant) are ``--set`` values (``{"numerics.cell_size": "10 cm"}``)."""
+    from solver.memory import field_bytes
     from solver.model import Model
     from solver.phase_timer import PhaseTimer
     scene = (_plant_scene(plant, n_parcels, effects, overrides) if plant
              else bubbling_box_scene(n_parcels, pressure_tolerance=pressure_tolerance))
-    from solver.memory import field_bytes
     model = Model(scene)
     model.initialize()
     memory = field_bytes(model)

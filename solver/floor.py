@@ -65,6 +65,27 @@ class FloorStep:
         self.upper = tuple(float(u) for u in upper)
         self.d_p = d_p
 
+    @ti.func
+    def _stencil(self, x):
+        """Lower cell-centre index of x's trilinear stencil and x's fraction past it (f32)."""
+        s = x / self.h - 0.5
+        i0 = ti.cast(ti.floor(s), ti.i32)
+        return i0, ti.cast(s - i0, f32)
+
+    @ti.func
+    def _corner(self, i0, fr, c: ti.template()):
+        """Cell (clamped into the box) and trilinear weight of corner c (0..7) of the stencil."""
+        J = i0
+        wgt = ti.cast(1.0, f32)
+        for a in ti.static(range(3)):
+            if ti.static((c >> a) & 1):
+                J[a] += 1
+                wgt *= fr[a]
+            else:
+                wgt *= ti.cast(1.0, f32) - fr[a]
+            J[a] = ti.min(ti.max(J[a], 0), self.shape[a] - 1)
+        return J, wgt
+
     @ti.kernel
     def _deposit(self):
         inv_v = ti.static(1.0 / self.h ** 3)
@@ -73,34 +94,22 @@ class FloorStep:
             self.eps[I] = ti.cast(0.0, f32)
         ti.loop_config(serialize=self.serial_scatter)
         for p in range(self.n):
-            s = self.x[p] / self.h - 0.5
-            i0 = ti.cast(ti.floor(s), ti.i32)
-            fr = ti.cast(s - i0, f32)
+            i0, fr = self._stencil(self.x[p])
             vp = ti.cast(self.vol[p] * inv_v, f32)
             for c in ti.static(range(8)):
-                J = i0
-                wgt = vp
-                for a in ti.static(range(3)):
-                    if ti.static((c >> a) & 1):
-                        J[a] += 1
-                        wgt *= fr[a]
-                    else:
-                        wgt *= ti.cast(1.0, f32) - fr[a]
-                    J[a] = ti.min(ti.max(J[a], 0), self.shape[a] - 1)
-                self.eps[J] += wgt
+                J, wgt = self._corner(i0, fr, c)
+                self.eps[J] += vp * wgt
 
     @ti.kernel
     def _stress(self):
         ti.loop_config(serialize=self.serial_cells)
         for I in ti.grouped(ti.ndrange(*self.shape)):
             a = ti.min(self.eps[I], self.eps_cp - 0.01)     # bounded, as the solver bounds its stress
-            self.tau[I] = ti.cast(self.P_s * a ** self.b / ti.max(self.eps_cp - a, 1e-7 * (1.0 - a)), f32)
+            self.tau[I] = ti.cast(self.P_s * a ** self.b / (self.eps_cp - a), f32)
         ti.loop_config(serialize=self.serial_cells)
         for I in ti.grouped(ti.ndrange(*self.shape)):
             gr = ti.Vector([0.0, 0.0, 0.0], dt=f32)
             for a in ti.static(range(3)):
-                e = ti.Vector([0, 0, 0])
-                e[a] = 1
                 lo = ti.max(I[a] - 1, 0)
                 hi = ti.min(I[a] + 1, self.shape[a] - 1)
                 L = I
@@ -114,22 +123,12 @@ class FloorStep:
     @ti.kernel
     def _push(self, dt: ti.f32):
         for p in range(self.n):
-            s = self.x[p] / self.h - 0.5
-            i0 = ti.cast(ti.floor(s), ti.i32)
-            fr = ti.cast(s - i0, f32)
+            i0, fr = self._stencil(self.x[p])
             ug = ti.Vector([0.0, 0.0, 0.0], dt=f32)
             gr = ti.Vector([0.0, 0.0, 0.0], dt=f32)
             ea = ti.cast(0.0, f32)
             for c in ti.static(range(8)):
-                J = i0
-                wgt = ti.cast(1.0, f32)
-                for a in ti.static(range(3)):
-                    if ti.static((c >> a) & 1):
-                        J[a] += 1
-                        wgt *= fr[a]
-                    else:
-                        wgt *= ti.cast(1.0, f32) - fr[a]
-                    J[a] = ti.min(ti.max(J[a], 0), self.shape[a] - 1)
+                J, wgt = self._corner(i0, fr, c)
                 ug += wgt * self.ug[J]
                 gr += wgt * self.grad[J]
                 ea += wgt * self.eps[J]
@@ -155,9 +154,6 @@ class FloorStep:
         self._deposit()
         self._stress()
         self._push(dt)
-
-    def bytes_per_parcel(self) -> int:
-        return 24 + 12 + 4
 
     def state_checksum(self) -> float:
         """Sum of the solids volume on the grid over the box's (closed: constant) volume."""

@@ -31,6 +31,7 @@ def test_field_memory_per_parcel_is_the_store_layout():
     m = Model(bubbling_box_scene(3000))
     mem = field_bytes(m)
     assert mem["bytes_per_parcel"] == 112
+    assert mem["parcel_bytes"] == m.parcels.memory_bytes()     # the store's own count of its layout
     assert 0 < mem["bytes_per_cell"] <= BUDGET_BYTES_PER_CELL
     assert mem["bytes_per_parcel"] <= BUDGET_BYTES_PER_PARCEL
     # the device pool asked for a scene covers what its model allocates
