@@ -74,24 +74,27 @@ def bubbling_box_scene(n_parcels: int, parcels_per_cell: float = 10.0, pressure_
 HEAT_AND_SPECIES = ("species", "heat_transfer")
 
 
-def _plant_scene(plant, n_parcels, effects=None, overrides=None):
+def _plant_scene(plant, n_parcels, effects=None, overrides=None, model=None):
     from .build import build_scene
     from .templates import load_plant
     sets = dict(overrides or {})
     sets["numerics.n_parcels"] = int(n_parcels)
+    if model is not None:
+        sets["physics.solids_model"] = model
     if effects is not None:
         sets["physics.effects"] = list(effects)
     return build_scene(load_plant(plant, sets))
 
 
 def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 3, plant=None,
-              pressure_tolerance: float = 1e-8, effects=None, overrides=None) -> dict:
+              pressure_tolerance: float = 1e-8, effects=None, overrides=None, model: str = "mppic") -> dict:
     """One row; ``effects`` (with a plant) replaces the plant's ``physics.effects``, ``overrides``
-    (with a plant) are ``--set`` values (``{"numerics.cell_size": "10 cm"}``)."""
+    (with a plant) are ``--set`` values (``{"numerics.cell_size": "10 cm"}``); ``model`` the
+    solids model (with a plant: its ``physics.solids_model``)."""
     from solver.memory import field_bytes
     from solver.model import Model
     from solver.phase_timer import PhaseTimer
-    scene = (_plant_scene(plant, n_parcels, effects, overrides) if plant
+    scene = (_plant_scene(plant, n_parcels, effects, overrides, model) if plant
              else bubbling_box_scene(n_parcels, pressure_tolerance=pressure_tolerance))
     model = Model(scene)
     model.initialize()
@@ -113,6 +116,7 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
     projection = getattr(model.solids, "projection", None)
     dts = []
     walls = []
+    cs0 = getattr(model.solids, "collision_steps", None)     # DEM: collision steps sub-cycled
     for _ in range(repeats):
         ps = 0
         t0 = time.perf_counter()
@@ -129,6 +133,11 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
                 rounds.append(projection.last_rounds)
         walls.append(time.perf_counter() - t0)
         per.append(walls[-1] * 1e9 / ps)
+    sub = {}
+    if cs0 is not None:
+        cs = model.solids.collision_steps - cs0
+        sub = {"collision_steps_per_step": cs / (steps * repeats),
+               "ns_per_collision_step": sum(walls) * 1e9 / (cs * model.parcels.n) if cs else float("nan")}
     # the shares of the phases, in a pass of their own (the timer syncs around each phase)
     timer = PhaseTimer()
     model.phase_timer = timer
@@ -150,7 +159,7 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
             "wall_per_sim_s": statistics.median(walls) / (steps * statistics.mean(dts)),
             "effects": "+".join(scene.physics.effects) or "none",
             "bytes_per_parcel": memory["bytes_per_parcel"], "bytes_per_cell": memory["bytes_per_cell"],
-            "phase_shares": timer.shares()}
+            "phase_shares": timer.shares()} | sub
 
 
 def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20, warmup: int = 10,
@@ -163,6 +172,9 @@ def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20,
         raise ValueError("--compare-effects: needs --plant (the bubbling box has no gas tables)")
     if overrides and not plant:
         raise ValueError("--set: needs --plant (the bubbling box is fixed)")
+    if model != "mppic" and not plant:
+        raise ValueError(f"--model {model}: needs --plant (the bubbling box's parcels hold thousands of "
+                         "particles each; e.g. --plant bubbling_bed_pseudo2d --parcels 9240 for real particles)")
     memory = None
     if arch in ("gpu", "cuda"):
         from solver.memory import device_memory_GB
@@ -172,7 +184,7 @@ def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20,
     rows = []
     for n in parcels:
         for effects in variants:
-            row = bench_one(int(n), steps, warmup, repeats, plant, pressure_tolerance, effects, overrides)
+            row = bench_one(int(n), steps, warmup, repeats, plant, pressure_tolerance, effects, overrides, model)
             row.update(model=model, arch=arch, threads=threads)
             if floor:
                 if effects in (None, ()) or not rows or "floor_ns" not in rows[-1]:
@@ -215,11 +227,13 @@ def format_table(rows, header=True) -> str:
             ("steps", "{:d}"), ("repeats", "{:d}"), ("pressure_iterations", "{:.1f}"),
             ("packing_iterations", "{:.1f}"), ("projection_rounds", "{:.2f}"), ("pressure_tolerance", "{:.0e}"), ("ms_per_step", "{:.1f}"), ("mean_dt_ms", "{:.3f}"), ("wall_per_sim_s", "{:.1f}"), ("ns_min", "{:.1f}"),
             ("ns_max", "{:.1f}"), ("ns_per_parcel_step", "{:.1f}"), ("floor_ns", "{:.1f}"), ("x_floor", "{:.1f}"),
-            ("bytes_per_parcel", "{:.0f}"), ("bytes_per_cell", "{:.0f}")]
+            ("bytes_per_parcel", "{:.0f}"), ("bytes_per_cell", "{:.0f}"),
+            ("collision_steps_per_step", "{:.1f}"), ("ns_per_collision_step", "{:.1f}")]
     lines = []
     if header:
         short = {"pressure_iterations": "p_iters", "packing_iterations": "pack_iters",
-                 "projection_rounds": "proj_rounds", "wall_per_sim_s": "wall/sim_s", "bytes_per_parcel": "B/parcel", "bytes_per_cell": "B/cell"}
+                 "projection_rounds": "proj_rounds", "wall_per_sim_s": "wall/sim_s", "bytes_per_parcel": "B/parcel", "bytes_per_cell": "B/cell",
+                 "collision_steps_per_step": "coll/step", "ns_per_collision_step": "ns/coll_step"}
         lines.append("  ".join(f"{short.get(c, c):>12}" for c, _ in cols))
     for r in rows:
         lines.append("  ".join(f"{(f.format(r[c]) if c in r else '-'):>12}" for c, f in cols))

@@ -253,7 +253,8 @@ def _scene_parts(plant):
         mppic=sc.MPPICParams(P_s_Pa=mp.P_s, b_exponent=mp.b, eps_cp=mp.eps_cp, eps_reg=mp.eps_reg,
                              e_correction=mp.e_correction, e_wall=mp.e_wall, damping=mp.damping,
                              isotropy=mp.isotropy),
-        gravity=(0.0, 0.0, -ph.gravity), wall_thermal=_wall_thermal(plant), coke=_coke_kinetics(plant))
+        gravity=(0.0, 0.0, -ph.gravity), wall_thermal=_wall_thermal(plant), coke=_coke_kinetics(plant),
+        dem=_dem_params(plant))
     n = plant.numerics
     w = n.parcel_weight
     if n.parcel_diameter is not None:
@@ -306,6 +307,26 @@ def build_scene(plant):
         text = str(exc)
         path, _, why = text.partition(": ")
         raise PlantError([Problem(disp, path if why else "", why or text)]) from None
+
+
+def _dem_params(plant):
+    """The plant's ``physics.dem`` as the solver's ``DEMParams`` (defaults without one); Hertz
+    contact takes Young's modulus and Poisson ratio from the bed's material where the dem
+    section leaves them out."""
+    sc = _scene()
+    dm = plant.physics.dem
+    if dm is None:
+        return sc.DEMParams()
+    mat = None
+    if plant.initial_bed is not None:
+        mat = next((m for m in plant.materials if m.name == plant.initial_bed.material), None)
+    Y = dm.youngs_modulus if dm.youngs_modulus is not None else getattr(mat, "youngs_modulus", None)
+    nu = dm.poisson_ratio if dm.poisson_ratio is not None else getattr(mat, "poisson_ratio", None)
+    return sc.DEMParams(contact=dm.contact, k_n_N_m=dm.k_n if dm.k_n is not None else 1000.0,
+                        k_t_ratio=dm.k_t_ratio, eta_t_ratio=dm.eta_t_ratio, e=dm.e, mu=dm.mu, e_wall=dm.e_wall,
+                        mu_wall=dm.mu_wall, youngs_modulus_Pa=Y, poisson_ratio=nu,
+                        steps_per_collision=dm.steps_per_collision, reference_speed_m_s=dm.reference_speed,
+                        coarse_graining=dm.coarse_graining)
 
 
 def scene_extras(plant) -> dict:

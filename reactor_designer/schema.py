@@ -195,7 +195,9 @@ class DEM(Base):
     mu_wall: Optional[NonNegNumber] = None
     youngs_modulus: Optional[Stress] = None
     poisson_ratio: Optional[Num(0.0, 0.5, hi_open=True)] = None
-    steps_per_collision: Num(5.0) = 20.0
+    steps_per_collision: Num(20.0) = 50.0
+    reference_speed: Velocity = 1.0
+    coarse_graining: Literal["M1", "M2", "M3", "M4"] = "M1"
 
     @model_validator(mode="after")
     def _contact(self):

@@ -94,7 +94,7 @@ class Model:
         from .solids import MODELS as solids_models
         if scene.physics.solids_model not in solids_models:
             raise SceneError(f"physics.solids_model: {scene.physics.solids_model!r} is not available in this "
-                             "version (mppic is; cghs and dem come with their issues)")
+                             f"version ({', '.join(solids_models)} are; cghs comes with its issue)")
         from . import drag
         if scene.physics.drag.model not in drag.MODELS:
             raise SceneError(f"physics.drag.model: {scene.physics.drag.model!r} is not one of {', '.join(drag.MODELS)}")
@@ -113,7 +113,14 @@ class Model:
                                    density_f64=any(cls.changes_parcel_mass for cls in effect_classes))
         self.interphase = Interphase(self.gas, self.parcels,
                                      mean_velocity_field=scene.physics.mppic.stress_treatment == "snider")
-        self.solids = MPPIC(scene, self.gas, self.parcels, self.interphase)
+        if scene.physics.solids_model == "dem":
+            if scene.solids_inlets or scene.solids_outlets:
+                raise SceneError("physics.solids_model: dem with solids inlets or outlets is not in this version "
+                                 "(mppic runs them)")
+            from .solids.dem import DEM
+            self.solids = DEM(scene, self.gas, self.parcels, self.interphase)
+        else:
+            self.solids = MPPIC(scene, self.gas, self.parcels, self.interphase)
         # solids inlets, withdrawals and the cyclone return: built only when the scene has them
         self.solids_flow = SolidsFlow(self) if (scene.solids_inlets or scene.solids_outlets) else None
         self._scheduled_inlets = [i for i in scene.gas_inlets if i.schedule]
@@ -174,6 +181,8 @@ class Model:
                     scalars.update(e.parcel_scalars(s))
             self.parcels.add(s["x"], s["v"], s["d"], s["rho"], s["w"], scalars)
             self.parcels.compact_and_sort()
+            if hasattr(self.solids, "start"):
+                self.solids.start()          # DEM: the seeded lattice's overlaps relaxed
         for e in self.effects:
             if hasattr(e, "initialize"):
                 e.initialize(self)
@@ -252,7 +261,7 @@ class Model:
         fp = self.flux_planes
         if fp is not None:
             fp.mark(self.parcels.n)
-        with phase(t, "parcel_push"):
+        with phase(t, "collisions" if self.solids.name == "dem" else "parcel_push"):
             self.solids.push(dt)
         self.solids.correct(dt)
         if fp is not None:

@@ -9,7 +9,8 @@ their own.
 Phases, in the order of a step (``solver.model``): ``deposit`` (parcels to the grid),
 ``gas_predictor`` (momentum with implicit drag), ``pressure_solve`` (pressure correction,
 velocity and density update), ``stress`` (solid stress and face data), ``parcel_push``
-(drag, damping, move, walls), ``packing_solve`` (predicted-state deposit and the implicit
+(drag, damping, move, walls), ``collisions`` (DEM: the push with its sub-cycled collision
+steps, gas forces included), ``packing_solve`` (predicted-state deposit and the implicit
 packing solve), ``packing_correct`` (the parcels' packing correction), ``packing_project`` (the close-pack
 projection of what the correction left overpacked), ``solids_flow`` (solids inlets,
 withdrawals, cyclone return), ``effects``,
@@ -20,7 +21,7 @@ from contextlib import contextmanager, nullcontext
 
 import taichi as ti
 
-PHASES = ("deposit", "gas_predictor", "pressure_solve", "stress", "parcel_push", "packing_solve",
+PHASES = ("deposit", "gas_predictor", "pressure_solve", "stress", "parcel_push", "collisions", "packing_solve",
           "packing_correct", "packing_project", "solids_flow", "effects", "sort", "other")
 
 _OFF = nullcontext()

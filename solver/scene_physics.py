@@ -198,6 +198,61 @@ class CokeKinetics:
         _require(self.co_co2_A > 0, "physics.coke.co_co2_A", self.co_co2_A, "must be positive")
 
 
+@dataclass(frozen=True)
+class DEMParams:
+    """Soft-sphere DEM contacts (Cundall & Strack 1979; physics.md 2c), SI.
+
+    ``contact``: ``linear`` spring-dashpot (normal stiffness ``k_n_N_m``, tangential
+    ``k_t_ratio k_n``) or ``hertz`` (Hertz–Mindlin from ``youngs_modulus_Pa`` and
+    ``poisson_ratio``). ``e``, ``mu``: particle restitution and Coulomb friction;
+    ``e_wall``/``mu_wall`` those against walls (None: the particle values). The tangential
+    dashpot of the linear law is ``eta_t_ratio`` times the normal one. The time step is the
+    collision time over ``steps_per_collision`` (50 by default, as MFiX-DEM's ``DTSOLID_FACTOR``;
+    at least 20: at t_c/20 a head-on pair's restitution comes out 0.8 % low, at t_c/50 0.3 %),
+    the Hertz collision time taken at ``reference_speed_m_s`` (the fastest impact expected;
+    slower impacts last longer). ``coarse_graining``: how contacts of a parcel of W > 1 real
+    particles (a sphere of W^(1/3) d) scale with W, physics.md 2b's M1-M4 (M1 by default)."""
+
+    contact: str = "linear"
+    k_n_N_m: float = 1000.0
+    k_t_ratio: float = 2.0 / 7.0
+    eta_t_ratio: float = 0.5
+    e: float = 0.9
+    mu: float = 0.3
+    e_wall: float | None = None
+    mu_wall: float | None = None
+    youngs_modulus_Pa: float | None = None
+    poisson_ratio: float | None = None
+    steps_per_collision: float = 50.0
+    reference_speed_m_s: float = 1.0
+    coarse_graining: str = "M1"
+
+    def __post_init__(self):
+        n = "physics.dem"
+        _require(self.contact in ("linear", "hertz"), f"{n}.contact", self.contact, "must be linear or hertz")
+        _require(_finite(self.k_n_N_m) and self.k_n_N_m > 0, f"{n}.k_n", self.k_n_N_m, "must be a positive stiffness")
+        _require(self.k_t_ratio > 0, f"{n}.k_t_ratio", self.k_t_ratio, "must be positive")
+        _require(self.eta_t_ratio >= 0, f"{n}.eta_t_ratio", self.eta_t_ratio, "must be >= 0")
+        for name in ("e", "e_wall"):
+            v = getattr(self, name)
+            if v is not None:
+                _require(0 <= v <= 1, f"{n}.{name}", v, "must lie in [0, 1] (0 is floored at 0.001)")
+        for name in ("mu", "mu_wall"):
+            v = getattr(self, name)
+            if v is not None:
+                _require(_finite(v) and v >= 0, f"{n}.{name}", v, "must be >= 0")
+        if self.contact == "hertz":
+            _require(self.youngs_modulus_Pa is not None and self.youngs_modulus_Pa > 0, f"{n}.youngs_modulus",
+                     self.youngs_modulus_Pa, "hertz contact needs a positive Young's modulus")
+            _require(self.poisson_ratio is not None and 0 <= self.poisson_ratio < 0.5, f"{n}.poisson_ratio",
+                     self.poisson_ratio, "hertz contact needs a Poisson ratio in [0, 0.5)")
+        _require(self.steps_per_collision >= 20, f"{n}.steps_per_collision", self.steps_per_collision,
+                 "must be at least 20 (dt <= t_c / 20)")
+        _require(self.reference_speed_m_s > 0, f"{n}.reference_speed", self.reference_speed_m_s, "must be positive")
+        _require(self.coarse_graining in ("M1", "M2", "M3", "M4"), f"{n}.coarse_graining", self.coarse_graining,
+                 "must be one of M1, M2, M3, M4")
+
+
 SOLIDS_MODELS = ("mppic", "cghs", "dem")
 
 
@@ -210,6 +265,7 @@ class Physics:
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.80665)
     wall_thermal: WallThermal = field(default_factory=WallThermal)
     coke: CokeKinetics = field(default_factory=CokeKinetics)
+    dem: DEMParams = field(default_factory=DEMParams)
 
     def __post_init__(self):
         _require(self.solids_model in SOLIDS_MODELS, "physics.solids_model", self.solids_model,

@@ -58,3 +58,13 @@ def test_bench_refuses_set_without_a_plant_and_validates_each_size_as_it_will_ru
                                      "numerics.cell_size=10 cm", "--parcels", "5000"])
     assert r.exit_code == 1, r.output
     assert "numerics.n_parcels" in r.output and "Traceback" not in r.output
+
+
+def test_bench_model_dem_needs_a_plant_with_a_dem_section():
+    """``bench --model dem`` runs a plant's real particles, not the bubbling box's coarse
+    parcels (refused, saying what to run), and a plant without a ``dem:`` section is refused
+    naming the field, before anything is built."""
+    r = CliRunner().invoke(cli.app, ["bench", "--model", "dem"])
+    assert r.exit_code == 1 and "--model dem: needs --plant" in r.output
+    r = CliRunner().invoke(cli.app, ["bench", "--model", "dem", "--plant", "demo", "--parcels", "2000"])
+    assert r.exit_code == 1 and "physics" in r.output and "Traceback" not in r.output

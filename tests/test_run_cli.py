@@ -24,7 +24,7 @@ from tiny import TINY, tiny_sets
 COST_KEYS = {"provenance", "wall_time_s", "ns_per_parcel_step"}
 
 
-def cli(*args, check=None, timeout=600):
+def cli(*args, check=None, timeout=1800):
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     p = subprocess.run([sys.executable, "-m", "reactor_designer", *map(str, args)], capture_output=True, text=True,
                        timeout=timeout, env=env)

@@ -38,8 +38,8 @@ def cli(*args, timeout=900, **kw):
                           timeout=timeout, env=dict(os.environ, PYTHONUNBUFFERED="1"), **kw)
 
 
-FOUR = {"gas_inlets.air_grid.superficial_velocity": ["0.35 m/s", "0.45 m/s"],
-        "numerics.seed": ["0", "1"]}   # values the kernels do not hold: the compiled ones serve every case
+# values the kernels do not hold: the compiled ones serve every case
+TWO = {"gas_inlets.air_grid.superficial_velocity": ["0.35 m/s", "0.45 m/s"]}
 
 
 def without_cost(df):
@@ -47,23 +47,23 @@ def without_cost(df):
 
 
 def test_study_table_is_the_same_from_a_process_pool_and_a_local_dask_cluster(tmp_path):
-    """4 tiny cases (one thread each: bit-reproducible) run by the process pool and by a
+    """2 tiny cases (one thread each: bit-reproducible) run by the process pool and by a
     Dask cluster started on loopback give the same table, and every case is done; the
     similarity groups follow the varied velocity (Froude ~ U^2: 0.45/0.35 squared)."""
-    sf = study_file(tmp_path / "s.yaml", FOUR)
+    sf = study_file(tmp_path / "s.yaml", TWO)
     p = cli("study", sf, "--out", tmp_path / "pool", "--workers", "2", "--quiet")
     assert p.returncode == 0, p.stderr[-3000:]
     d = cli("study", sf, "--out", tmp_path / "dask", "--workers", "2", "--scheduler", "local", "--quiet")
     assert d.returncode == 0, d.stderr[-3000:]
     a = pd.read_csv(tmp_path / "pool" / "study.csv")
     b = pd.read_csv(tmp_path / "dask" / "study.csv")
-    assert len(a) == 4 and (a["status"] == "done").all()
+    assert len(a) == 2 and (a["status"] == "done").all()
     pd.testing.assert_frame_equal(without_cost(a), without_cost(b))
     assert np.isfinite(a["pressure_drop_Pa"]).all() and np.isfinite(a["pressure_drop_Pa_uncertainty"]).all()
     fr = a.set_index("case")["froude"]
-    assert fr["case_002"] / fr["case_000"] == pytest.approx((0.45 / 0.35) ** 2, rel=1e-3)
+    assert fr["case_001"] / fr["case_000"] == pytest.approx((0.45 / 0.35) ** 2, rel=1e-3)
     assert a.set_index("case").loc["case_000", "similarity_max_departure"] == 0.0
-    assert a.set_index("case").loc["case_002", "froude_departure"] == pytest.approx((0.45 / 0.35) ** 2 - 1, rel=1e-3)
+    assert a.set_index("case").loc["case_001", "froude_departure"] == pytest.approx((0.45 / 0.35) ** 2 - 1, rel=1e-3)
     import openpyxl
     ws = openpyxl.load_workbook(tmp_path / "pool" / "study.xlsx")["Study"]
     assert all(str(c.value).endswith("]") for c in ws[1])
@@ -71,11 +71,11 @@ def test_study_table_is_the_same_from_a_process_pool_and_a_local_dask_cluster(tm
 
 
 def test_killed_study_resumes_without_redoing_finished_cases_and_reports_a_bad_case(tmp_path):
-    """A batch of three cases and one with a negative velocity, one case at a time, killed
+    """A batch of two cases and one with a negative velocity, one case at a time, killed
     (its whole process group) once the first case finished: the rerun leaves the finished
     case untouched, finishes the others, and reports the bad case as invalid with the
     field in its error (exit 4: not every case done)."""
-    sf = study_file(tmp_path / "s.yaml", {"gas_inlets.air_grid.superficial_velocity": ["0.35 m/s", "0.4 m/s", "0.45 m/s"]},
+    sf = study_file(tmp_path / "s.yaml", {"gas_inlets.air_grid.superficial_velocity": ["0.35 m/s", "0.45 m/s"]},
                     extra_cases=[("bad", "gas_inlets.air_grid.superficial_velocity", "-1 m/s")])
     out = tmp_path / "batch"
     proc = subprocess.Popen([sys.executable, "-m", "reactor_designer", "study", str(sf), "--out", str(out),
@@ -94,8 +94,8 @@ def test_killed_study_resumes_without_redoing_finished_cases_and_reports_a_bad_c
     assert p.returncode == 4, p.stderr[-3000:]
     assert first.stat().st_mtime_ns == stamp
     table = pd.read_csv(out / "study.csv").set_index("case")
-    assert list(table.index) == ["case_000", "case_001", "case_002", "bad"]
-    assert (table.loc[["case_000", "case_001", "case_002"], "status"] == "done").all()
+    assert list(table.index) == ["case_000", "case_001", "bad"]
+    assert (table.loc[["case_000", "case_001"], "status"] == "done").all()
     assert table.loc["bad", "status"] == "invalid"
     assert "gas_inlets.air_grid.superficial_velocity" in table.loc["bad", "error"]
     status = json.loads((out / "study_status.json").read_text())

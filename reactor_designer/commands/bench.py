@@ -13,7 +13,7 @@ def register(app):
 
     @app.command("bench")
     def bench_cmd(
-        model: str = typer.Option("mppic", "--model", help="Solids model (mppic; cghs and dem come with their issues)."),
+        model: str = typer.Option("mppic", "--model", help="Solids model: mppic or dem (dem needs --plant; cghs comes with its issue)."),
         parcels: Optional[List[int]] = typer.Option(None, "--parcels", help="Parcel counts (repeatable; default 100000)."),
         plant: Optional[str] = typer.Option(None, "--plant", help="Use a plant's geometry and physics instead of the closed bubbling box."),
         steps: int = typer.Option(20, "--steps", help="Timed steps per repeat."),
@@ -45,13 +45,16 @@ def register(app):
         if compare_effects and plant is None:
             fail("--compare-effects: needs --plant (the bubbling box has no gas tables)")
         overrides = None
+        if model != "mppic" and plant is None:
+            fail(f"--model {model}: needs --plant (the bubbling box's parcels hold thousands of particles each; "
+                 "e.g. --plant bubbling_bed_pseudo2d --parcels 9240 for real particles)")
         if sets and plant is None:
             fail("--set: needs --plant (the bubbling box is fixed)")
         if plant is not None:
             from ..cli import load_or_fail, parse_set
             overrides = parse_set(sets or [])
             for n in ns:     # each size as it will run: the parcel count decides the parcel size
-                load_or_fail(plant, list(sets or []) + [f"numerics.n_parcels={n}"])
+                load_or_fail(plant, list(sets or []) + [f"numerics.n_parcels={n}", f"physics.solids_model={model}"])
         rows = bench(ns, model=model, plant=plant, steps=steps, warmup=warmup, repeats=repeats, arch=arch,
                      threads=threads, pressure_tolerance=tolerance, echo=typer.echo, compare_effects=compare_effects,
                      floor=floor, overrides=overrides)

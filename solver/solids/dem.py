@@ -1,0 +1,591 @@
+"""Soft-sphere DEM (Cundall & Strack 1979; physics.md 2c): the fine reference.
+
+``DEMEngine`` moves the particles of a ``ParcelStore`` by their contacts, gravity and
+(optionally) the gas, in collision steps of ``dt_c <= t_c / steps_per_collision``:
+
+1. the cell list (``solver.solids.neighbours``) is rebuilt from the positions;
+2. per particle, a gather over its 27 neighbour cells sums the contact forces and torques
+   of the ``ContactLaw`` (``solver.solids.contact_laws``) and the walls'. Each particle
+   computes its side of a contact itself from the same numbers negated, so the pair's
+   forces cancel exactly and no atomics are needed (a run repeats bit for bit). The
+   tangential spring of each contact (its history) is kept per particle in
+   ``MAX_CONTACTS`` slots keyed by the partner's persistent id (walls have ids of their
+   own), so it survives the store's sort;
+3. semi-implicit update: ``v' = (v + dt (D u_g + a + F_c / m)) / (1 + dt D)``, the drag
+   rate D and gas velocity u_g held over the gas step (zero without gas), ``a`` gravity
+   less the pressure-gradient force; ``omega' = omega + dt T / I`` (I = m d^2 / 10);
+   ``x' = x + dt v'`` (symplectic Euler), periodic axes wrapped.
+
+Walls: without gas, the planes of the box on its non-periodic axes; with gas, the faces of
+a particle's gas cell that are walls or inlets (stair-step vessels: a particle touches the
+walls of its own cell; cells wider than a particle make that every wall it can reach but
+at re-entrant corners). A particle whose centre crosses an outlet face leaves (counted).
+
+A parcel of W > 1 real particles is a sphere of ``W^(1/3) d`` for its contacts, with the
+stiffness and restitution of the coarse-graining model (``contact_laws.scaled_contact``,
+M1-M4); drag and the deposit use the real size (``solver.interphase``).
+
+``DEM`` is the solids model of a ``Model`` (``physics.solids_model: dem``): once per gas
+step it interpolates the gas to the particles as MP-PIC does (drag law, pressure
+gradient), sub-cycles the collision steps over the gas step, and leaves the drag rate and
+the mean non-drag acceleration (contacts included) for the next deposit, so the gas's
+implicit drag sees the particles' response to the forces they felt. No solid stress: its
+``tau`` stays zero; ``correct`` does nothing.
+"""
+import math
+
+import numpy as np
+import taichi as ti
+
+from .. import drag, runtime
+from ..grid import INLET, OUTLET, WALL
+from .contact_laws import ContactLaw
+from .neighbours import CellList
+
+f32, f64 = ti.f32, ti.f64
+
+MAX_CONTACTS = 16          # tangential-history slots per particle (12 touching equal spheres + walls)
+WALL_ID = 1 << 28          # partner ids of walls: WALL_ID + 2 axis + side
+DRAG_EPS_S_MAX = 0.64      # the drag's solids fraction is capped at random close packing
+SCALARS = ("dem_id", "dem_wx", "dem_wy", "dem_wz")   # per-particle, sorted and saved with the store
+
+
+@ti.data_oriented
+class DEMEngine:
+    """Contacts, walls and the collision-step update of the particles of ``store``.
+
+    ``lo``/``hi``/``periodic``: the domain box; ``gas``: the ``GasFields`` whose cell faces are
+    the walls (None: the box's planes); ``interphase``: for the gas cell of a particle.
+    ``W``: the real particles per parcel (contact size ``W^(1/3) d``)."""
+
+    def __init__(self, store, params, lo, hi, periodic, gravity, gas=None, interphase=None, W: float = 1.0,
+                 d_max: float | None = None, rho_min: float | None = None, d_min: float | None = None):
+        self.pc = store
+        self.params = params
+        self.W = max(float(W), 1.0)
+        self.scale = self.W ** (1.0 / 3.0)
+        self.law = ContactLaw(params, self.W)
+        self.lo = tuple(float(v) for v in lo)
+        self.hi = tuple(float(v) for v in hi)
+        self.periodic = tuple(bool(p) for p in periodic)
+        self.gravity = tuple(float(v) for v in gravity)
+        self.g = gas
+        self.ip = interphase
+        self.grid_walls = gas is not None
+        for name in SCALARS:
+            store.register_scalar(name, -1.0 if name == "dem_id" else 0.0)
+        self.pid = store.scalars["dem_id"]
+        self.wx, self.wy, self.wz = (store.scalars[k] for k in SCALARS[1:])
+        cap = store.capacity
+        self.d_max = float(d_max) if d_max is not None else None
+        self.d_min = d_min
+        self.rho_min = rho_min
+        self.cells = None          # the cell list, sized from the largest particle (``prepare``)
+        # two buffers (read the last step's, write this one's), by particle id and slot
+        self.hist_id = ti.field(ti.i32, shape=(2, cap, MAX_CONTACTS))
+        self.hist_xi = ti.Vector.field(3, f32, shape=(2, cap, MAX_CONTACTS))
+        self.cur = 0
+        self.hist_id.fill(-1)
+        self.force = ti.Vector.field(3, f64, shape=cap)
+        self.torque = ti.Vector.field(3, f64, shape=cap)
+        self.ug = ti.Vector.field(3, f32, shape=cap)          # gas velocity at the particle, held
+        self.acc_gas = ti.Vector.field(3, f32, shape=cap)     # gravity less the pressure-gradient force
+        self.acc_sum = ti.Vector.field(3, f64, shape=cap)     # contact acceleration summed over a gas step
+        self.next_id = ti.field(ti.i32, shape=())
+        self.id_overflow = ti.field(ti.i32, shape=())
+        self.overflow = ti.field(ti.i32, shape=())            # contacts beyond MAX_CONTACTS (no history)
+        self.removed_mass = ti.field(f64, shape=())
+        self.removed_count = ti.field(ti.i32, shape=())
+        self.max_speed = ti.field(f64, shape=())
+        self.nonfinite = ti.field(ti.i32, shape=())
+        self.wall_impulse = ti.Vector.field(3, f64, shape=())
+        self.pid_capacity = cap
+        self.dt_collision = None
+        # on the CPU a parallel loop's dispatch (~0.1 ms on 2 cores) outweighs the work of a
+        # few thousand particles: the light loops run on one thread up to the grid loops'
+        # limit, the contact gather up to an eighth of it (``runtime.serial_loops``)
+        self.serial = runtime.serial_loops(cap)
+        self.serial_forces = runtime.serial_loops(8 * cap)
+
+    # ------------------------------------------------------------------ set-up
+    def prepare(self):
+        """Size the cell list from the particles present and fix the collision step; ids for
+        particles that have none. Called before the first step (and again when particles of
+        a new size arrive)."""
+        n = self.pc.n
+        d = self.pc.d.to_numpy()[:n].astype(float)
+        rho = self.pc.rho.to_numpy()[:n].astype(float)
+        d_max = self.d_max if self.d_max is not None else (float(d.max()) if n else 1.0)
+        d_min = self.d_min if self.d_min is not None else (float(d.min()) if n else d_max)
+        rho_min = self.rho_min if self.rho_min is not None else (float(rho.min()) if n else 1000.0)
+        dc_max = d_max * self.scale
+        if self.cells is None or dc_max > self.cells_diameter:
+            self.cells = CellList(self.pc.capacity, self.lo, self.hi, self.periodic, dc_max, self.serial)
+            self.cells_diameter = dc_max
+        r = 0.5 * d_min * self.scale
+        m = self.W * rho_min * math.pi / 6.0 * d_min ** 3
+        tc = min(self.law.collision_time(0.5 * m, 0.5 * r), self.law.collision_time(m, r))
+        self.collision_time = tc
+        self.dt_collision = tc / float(self.params.steps_per_collision)
+        self._assign_ids(n)
+        if self.id_overflow[None]:
+            raise RuntimeError(f"DEM: more than {self.pid_capacity} particles over the run; "
+                               "raise numerics.parcel_capacity")
+
+    @ti.kernel
+    def _assign_ids(self, n: ti.i32):
+        ti.loop_config(serialize=True)
+        for p in range(n):
+            if self.pid[p] < 0.0:
+                if self.next_id[None] >= self.pid_capacity:
+                    self.id_overflow[None] = 1
+                else:
+                    self.pid[p] = ti.cast(self.next_id[None], f32)
+                    self.next_id[None] += 1
+
+    # ------------------------------------------------------------------ kernels
+    @ti.func
+    def mass(self, p):
+        pc = self.pc
+        return ti.cast(pc.w[p], f64) * ti.cast(pc.rho[p], f64) * (math.pi / 6.0) * ti.cast(pc.d[p], f64) ** 3
+
+    @ti.func
+    def radius(self, p):
+        return 0.5 * self.scale * ti.cast(self.pc.d[p], f64)
+
+    @ti.func
+    def omega(self, p):
+        return ti.Vector([ti.cast(self.wx[p], f64), ti.cast(self.wy[p], f64), ti.cast(self.wz[p], f64)])
+
+    @ti.func
+    def _history(self, b, I, J):
+        """The tangential spring of particle (id) I's contact with J in buffer b, zero if new."""
+        xi = ti.Vector([0.0, 0.0, 0.0])
+        for s in range(MAX_CONTACTS):
+            if self.hist_id[b, I, s] == J:
+                xi = ti.cast(self.hist_xi[b, I, s], f64)
+        return xi
+
+    @ti.func
+    def _contact(self, delta, n, vrel, xi_old, m_eff, r_eff, dt, wall: ti.template()):
+        vn = vrel.dot(n)
+        vt = vrel - vn * n
+        xi = xi_old - xi_old.dot(n) * n + vt * dt      # the old spring turned into the tangent plane
+        return self.law.force(delta, n, vn, vt, xi, m_eff, r_eff, wall)
+
+    @ti.kernel
+    def _step(self, n: ti.i32, dt: ti.f64, b_old: ti.i32):
+        """One collision step, one launch: the cell list, the contact forces (histories read
+        from buffer ``b_old``, written to the other), the update."""
+        self.cells.rebuild(self.pc.x, self.pc.cell, n)
+        self._forces(n, dt, b_old)
+        self._integrate(n, dt)
+
+    @ti.kernel
+    def _contacts_only(self, n: ti.i32, dt: ti.f64, b_old: ti.i32):
+        self._forces(n, dt, b_old)
+
+    @ti.func
+    def _forces(self, n, dt, b_old):
+        b_new = 1 - b_old
+        pc = self.pc
+        cl = self.cells
+        ti.loop_config(serialize=self.serial_forces)
+        for i in range(n):
+            F = ti.Vector([0.0, 0.0, 0.0])
+            T = ti.Vector([0.0, 0.0, 0.0])
+            if pc.cell[i] >= 0:
+                I = ti.cast(self.pid[i], ti.i32)
+                xi_p = pc.x[i]
+                vi = ti.cast(pc.v[i], f64)
+                wi = self.omega(i)
+                ri = self.radius(i)
+                mi = self.mass(i)
+                k = 0
+                for s in range(MAX_CONTACTS):
+                    self.hist_id[b_new, I, s] = -1
+                c = cl.coord(xi_p)
+                for off in range(27):
+                    nc = cl.neighbour(c, off)
+                    if nc >= 0:
+                        for s in range(cl.start[nc], cl.start[nc + 1]):
+                            j = cl.order[s]
+                            if j != i:
+                                rj = self.radius(j)
+                                dx = cl.min_image(pc.x[j] - xi_p)
+                                dist2 = dx.norm_sqr()
+                                rsum = ri + rj
+                                if dist2 < rsum * rsum and dist2 > 0.0:
+                                    dist = ti.sqrt(dist2)
+                                    nrm = dx / dist
+                                    mj = self.mass(j)
+                                    wj = self.omega(j)
+                                    vrel = vi - ti.cast(pc.v[j], f64) + (ri * wi + rj * wj).cross(nrm)
+                                    J = ti.cast(self.pid[j], ti.i32)
+                                    m_eff = 1.0 / (1.0 / mi + 1.0 / mj)
+                                    r_eff = 1.0 / (1.0 / ri + 1.0 / rj)
+                                    fc, xi = self._contact(rsum - dist, nrm, vrel, self._history(b_old, I, J),
+                                                           m_eff, r_eff, dt, False)
+                                    F += fc
+                                    T += ri * nrm.cross(fc)
+                                    if k < MAX_CONTACTS:
+                                        self.hist_id[b_new, I, k] = J
+                                        self.hist_xi[b_new, I, k] = ti.cast(xi, f32)
+                                        k += 1
+                                    else:
+                                        self.overflow[None] += 1
+                # walls
+                for a in ti.static(range(3)):
+                    for side in ti.static(range(2)):
+                        is_wall, plane = self._wall(xi_p, a, side)
+                        if is_wall:
+                            gap = xi_p[a] - plane if side == 0 else plane - xi_p[a]
+                            if gap < ri:
+                                nrm = ti.Vector([0.0, 0.0, 0.0])
+                                nrm[a] = -1.0 if side == 0 else 1.0
+                                vrel = vi + ri * wi.cross(nrm)
+                                Jw = WALL_ID + 2 * a + side
+                                fc, xi = self._contact(ri - gap, nrm, vrel, self._history(b_old, I, Jw), mi, ri,
+                                                       dt, True)
+                                F += fc
+                                T += ri * nrm.cross(fc)
+                                if k < MAX_CONTACTS:
+                                    self.hist_id[b_new, I, k] = Jw
+                                    self.hist_xi[b_new, I, k] = ti.cast(xi, f32)
+                                    k += 1
+                                else:
+                                    self.overflow[None] += 1
+            self.force[i] = F
+            self.torque[i] = T
+
+    @ti.func
+    def _wall(self, x, a: ti.template(), side: ti.template()):
+        """Whether side ``side`` (0 low, 1 high) of axis a bounds the particle at x with a wall,
+        and the plane's coordinate."""
+        is_wall = False
+        plane = 0.0
+        if ti.static(self.grid_walls):
+            g = self.g
+            own = self.ip.own_cell(x)
+            F = own
+            if ti.static(side == 1):
+                F[a] += 1
+            Fw, inside = g.wrap_face(a, F)
+            kind = g.face_kind[a][Fw]
+            if kind == WALL or kind == INLET:
+                is_wall = True
+                plane = g.origin[a] + ti.cast(F[a], f64) * g.h[a]
+        elif ti.static(not self.periodic[a]):
+            is_wall = True
+            plane = self.lo[a] if ti.static(side == 0) else self.hi[a]
+        return is_wall, plane
+
+    @ti.func
+    def _integrate(self, n, dt):
+        pc = self.pc
+        ti.loop_config(serialize=self.serial)
+        for p in range(n):
+            if pc.cell[p] >= 0:
+                m = self.mass(p)
+                r = self.radius(p)
+                fm = self.force[p] / m
+                self.acc_sum[p] += fm
+                Dd = ti.cast(pc.drag_rate[p], f64)
+                v = ti.cast(pc.v[p], f64)
+                a = ti.cast(self.acc_gas[p], f64) + fm
+                v = (v + dt * (Dd * ti.cast(self.ug[p], f64) + a)) / (1.0 + dt * Dd)
+                if not (ti.abs(v).max() < 1e30):
+                    self.nonfinite[None] += 1
+                    v = ti.Vector([0.0, 0.0, 0.0])
+                w = self.omega(p) + dt * self.torque[p] / (0.4 * m * r * r)
+                x_old = pc.x[p]
+                x = x_old + dt * v
+                left = 0
+                for b in ti.static(range(3)):
+                    if ti.static(self.periodic[b]):
+                        L = self.hi[b] - self.lo[b]
+                        if x[b] < self.lo[b]:
+                            x[b] += L
+                        elif x[b] >= self.hi[b]:
+                            x[b] -= L
+                if ti.static(self.grid_walls):
+                    x, v, left = self._through_faces(x_old, x, v, m)
+                if left == 1:
+                    pc.cell[p] = -1
+                    self.removed_mass[None] += m
+                    self.removed_count[None] += 1
+                else:
+                    pc.x[p] = x
+                    pc.v[p] = ti.cast(v, f32)
+                    self.wx[p] = ti.cast(w[0], f32)
+                    self.wy[p] = ti.cast(w[1], f32)
+                    self.wz[p] = ti.cast(w[2], f32)
+                    ti.atomic_max(self.max_speed[None], v.norm())
+
+    @ti.func
+    def _through_faces(self, x_old, x_new, v, m):
+        """A centre that crossed a face of its gas cell: out through an outlet (left = 1), or
+        back from a wall it was driven through (placed on the wall's side, its normal
+        velocity reversed with the wall restitution; the impulse counted)."""
+        g = self.g
+        x = x_new
+        left = 0
+        own = self.ip.own_cell(x_old)
+        for a in ti.static(range(3)):
+            s = ti.cast(ti.floor((x[a] - g.origin[a]) / g.h[a]), ti.i32)
+            if s != own[a]:
+                F = own
+                if s > own[a]:
+                    F[a] += 1
+                Fw, inside = g.wrap_face(a, F)
+                kind = g.face_kind[a][Fw]
+                if kind == OUTLET:
+                    left = 1
+                elif kind == WALL or kind == INLET:
+                    face = g.origin[a] + ti.cast(F[a], f64) * g.h[a]
+                    x[a] = 2.0 * face - x[a]
+                    vn = -self.law.e_wall * v[a]
+                    self.wall_impulse[None][a] += m * (vn - v[a])
+                    v[a] = vn
+        return x, v, left
+
+    @ti.kernel
+    def _set_free(self, n: ti.i32):
+        """Without gas: gravity the only body force, no drag."""
+        grav = ti.Vector([self.gravity[0], self.gravity[1], self.gravity[2]], dt=f32)
+        for p in range(n):
+            self.ug[p] = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+            self.acc_gas[p] = grav
+            self.pc.drag_rate[p] = ti.cast(0.0, f32)
+
+    @ti.kernel
+    def _clear_sums(self, n: ti.i32):
+        for p in range(n):
+            self.acc_sum[p] = ti.Vector([0.0, 0.0, 0.0])
+
+    @ti.kernel
+    def _separation(self, n: ti.i32) -> ti.f64:
+        """Per particle the displacement that removes half of each overlap with another
+        particle (the partner moves the other half) and all of its overlap with a wall,
+        along the line of centres (a Jacobi sweep, held in ``force``); returns the largest
+        overlap relative to the diameter."""
+        pc = self.pc
+        cl = self.cells
+        worst = 0.0
+        for i in range(n):
+            dsp = ti.Vector([0.0, 0.0, 0.0])
+            if pc.cell[i] >= 0:
+                xi_p = pc.x[i]
+                ri = self.radius(i)
+                c = cl.coord(xi_p)
+                for off in range(27):
+                    nc = cl.neighbour(c, off)
+                    if nc >= 0:
+                        for s in range(cl.start[nc], cl.start[nc + 1]):
+                            j = cl.order[s]
+                            if j != i:
+                                dx = cl.min_image(pc.x[j] - xi_p)
+                                dist = dx.norm()
+                                delta = ri + self.radius(j) - dist
+                                if delta > 0.0 and dist > 0.0:
+                                    dsp -= 0.5 * delta * dx / dist
+                                    ti.atomic_max(worst, delta / (2.0 * ri))
+                for a in ti.static(range(3)):
+                    for side in ti.static(range(2)):
+                        is_wall, plane = self._wall(xi_p, a, side)
+                        if is_wall:
+                            gap = xi_p[a] - plane if side == 0 else plane - xi_p[a]
+                            if gap < ri:
+                                dsp[a] += (ri - gap) if side == 0 else -(ri - gap)
+                                ti.atomic_max(worst, (ri - gap) / (2.0 * ri))
+            self.force[i] = dsp
+        return worst
+
+    @ti.kernel
+    def _displace(self, n: ti.i32):
+        pc = self.pc
+        for p in range(n):
+            if pc.cell[p] >= 0:
+                x = pc.x[p] + self.force[p]
+                for b in ti.static(range(3)):
+                    if ti.static(self.periodic[b]):
+                        L = self.hi[b] - self.lo[b]
+                        if x[b] < self.lo[b]:
+                            x[b] += L
+                        elif x[b] >= self.hi[b]:
+                            x[b] -= L
+                    else:
+                        x[b] = ti.min(ti.max(x[b], self.lo[b]), self.hi[b])
+                if ti.static(self.grid_walls):
+                    Cw, inside = self.g.wrap_cell(self.ip.own_cell(x))
+                    if self.g.fluid[Cw] == 0:
+                        x = pc.x[p]
+                pc.x[p] = x
+
+    def relax_overlaps(self, tolerance: float = 1e-3, max_sweeps: int = 500) -> float:
+        """Move particles apart along their lines of centres until no overlap exceeds
+        ``tolerance`` diameters (a start from a jittered lattice, or a CGHS step's leftover
+        overlaps); returns the largest overlap left, in diameters."""
+        if self.cells is None:
+            self.prepare()
+        n = self.pc.n
+        worst = 0.0
+        for _ in range(max_sweeps):
+            self.cells.build(self.pc.x, self.pc.cell, n)
+            worst = float(self._separation(n))
+            if worst <= tolerance:
+                break
+            self._displace(n)
+        self.pc.update_cells()
+        return worst
+
+    # ------------------------------------------------------------------ stepping
+    def collision_step(self, dt: float):
+        """One collision step of length dt (<= ``dt_collision``)."""
+        self._step(self.pc.n, dt, self.cur)
+        self.cur = 1 - self.cur
+
+    def advance(self, dt: float) -> int:
+        """Sub-cycle collision steps over dt; returns how many. Forces held over dt (drag
+        rate, gas velocity, gravity and pressure gradient) are those set before."""
+        if self.dt_collision is None:
+            self.prepare()
+        n_sub = max(1, int(math.ceil(dt / self.dt_collision - 1e-9)))
+        h = dt / n_sub
+        self.max_speed[None] = 0.0
+        self._clear_sums(self.pc.n)
+        for _ in range(n_sub):
+            self.collision_step(h)
+        return n_sub
+
+    def advance_free(self, dt: float) -> int:
+        """``advance`` without gas: gravity only (tests, granular flows)."""
+        if self.dt_collision is None:
+            self.prepare()
+        self._set_free(self.pc.n)
+        return self.advance(dt)
+
+
+@ti.data_oriented
+class DEM:
+    """The DEM solids model of a ``Model``: gas forces once per gas step, collision steps
+    sub-cycled within it (module docstring)."""
+
+    name = "dem"
+
+    def __init__(self, scene, gas, parcels, interphase):
+        self.scene = scene
+        self.g = gas
+        self.pc = parcels
+        self.ip = interphase
+        grid = scene.grid
+        mats = scene.materials
+        W = scene.numerics.parcel_weight if scene.numerics.parcel_weight else 1.0
+        self.engine = DEMEngine(parcels, scene.physics.dem, grid.origin, grid.upper, grid.periodic,
+                                scene.physics.gravity, gas=gas, interphase=interphase, W=W)
+        spec = scene.physics.drag
+        self.beta = drag.beta_func(spec.model)
+        self.filter_size = float(spec.params.get("filter_size", spec.params.get("filter_size_m",
+                                                                                 gas.cell_volume ** (1.0 / 3.0))))
+        self.sphericity = float(mats[0].sphericity) if mats else 1.0
+        self.tau = ti.field(f64, shape=gas.shape)          # no solid stress: zero
+        self.removed_mass = self.engine.removed_mass
+        self.removed_count = self.engine.removed_count
+        self.max_speed = self.engine.max_speed
+        self.max_travel = ti.field(f64, shape=())
+        self.nonfinite = self.engine.nonfinite
+        self.wall_impulse = self.engine.wall_impulse
+        self.stress_impulse = ti.Vector.field(3, f64, shape=())
+        self.packing = None
+        self.projection = None
+        self.phase_timer = None
+        self.collision_steps = 0
+        self.new_rate = ti.field(f32, shape=parcels.capacity)
+
+    def compute_stress(self):
+        pass
+
+    def start(self):
+        """Before the first step: the collision step fixed, the initial bed's overlaps relaxed
+        (a jittered lattice overlaps; a soft contact would throw the particles apart)."""
+        self.engine.prepare()
+        self.engine.relax_overlaps()
+
+    @ti.kernel
+    def _gas_forces(self, n: ti.i32):
+        """Per particle: gas velocity, the new drag rate (kept for after the step) and gravity
+        less the pressure-gradient force, as MP-PIC's push interpolates them."""
+        g = self.g
+        pc = self.pc
+        ip = self.ip
+        grav = ti.Vector([g.gravity[0], g.gravity[1], g.gravity[2]], dt=f32)
+        mu = ti.cast(g.mu, f32)
+        for p in range(n):
+            if pc.cell[p] >= 0:
+                x = pc.x[p]
+                v = pc.v[p]
+                own = ip.own_cell(x)
+                ug = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+                gp = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+                for a in ti.static(range(3)):
+                    fa = ip.interp_face(a, x, own)
+                    ug[a] = fa[0]
+                    gp[a] = fa[1]
+                eg = ti.cast(ip.interp_cell(g.eps_g, x, own), f32)
+                eg_d = ti.min(ti.max(eg, ti.cast(1.0 - DRAG_EPS_S_MAX, f32)), ti.cast(1.0 - 1e-7, f32))
+                rp = ti.cast(pc.rho[p], f32)
+                d = pc.d[p]
+                rg = ti.cast(g.rho[own], f32)
+                slip = (ug - v).norm()
+                beta = ti.static(self.beta)(eg_d, slip, d, rg, mu, rp, ti.cast(self.filter_size, f32),
+                                            ti.cast(self.sphericity, f32))
+                self.engine.ug[p] = ug
+                self.engine.acc_gas[p] = grav - gp / rp
+                # the new rate waits until the step is done: the step's drag uses the deposited one
+                self.new_rate[p] = ti.cast(beta / ((1.0 - eg_d) * rp), f32)
+
+    @ti.kernel
+    def _finish(self, n: ti.i32, n_sub: ti.i32, dt: ti.f64):
+        pc = self.pc
+        hmin = ti.min(self.g.h[0], ti.min(self.g.h[1], self.g.h[2]))
+        for p in range(n):
+            if pc.cell[p] >= 0:
+                pc.drag_rate[p] = self.new_rate[p]
+                pc.acc[p] = ti.cast(ti.cast(self.engine.acc_gas[p], f64) + self.engine.acc_sum[p] / n_sub, f32)
+                sp = ti.cast(pc.v[p], f64).norm()
+                ti.atomic_max(self.max_travel[None], sp * dt / hmin)
+
+    def push(self, dt: float):
+        """The gas step's parcel update: gas forces, then the collision steps over dt."""
+        e = self.engine
+        n = self.pc.n
+        e.nonfinite[None] = 0
+        self.max_travel[None] = 0.0
+        if n == 0:
+            self.max_speed[None] = 0.0
+            return
+        if e.dt_collision is None:
+            e.prepare()
+        self._gas_forces(n)
+        n_sub = e.advance(dt)
+        self.collision_steps += n_sub
+        self._finish(n, n_sub, dt)
+
+    def correct(self, dt: float):
+        pass
+
+    def prime_drag(self, n: int):
+        """D_p for the first step, from the initial gas state (as MP-PIC's)."""
+        if n:
+            self._gas_forces(n)
+            self._prime(n)
+
+    @ti.kernel
+    def _prime(self, n: ti.i32):
+        for p in range(n):
+            self.pc.drag_rate[p] = self.new_rate[p]
+
+    def take_impulses(self):
+        w = self.wall_impulse.to_numpy().astype(float)
+        self.wall_impulse.fill(0.0)
+        return w, np.zeros(3)
