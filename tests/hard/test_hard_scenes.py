@@ -33,6 +33,11 @@ CASES = [pytest.param(sc, m, id=f"{sc.id}-{m}") for sc in SCENES for m in ("mppi
 def _skip_reason(scene, model):
     if model not in MODELS:
         return f"solids model {model} is not in this version (solver.solids.MODELS)"
+    if model == "dem":
+        # the scenes hold coarse parcels (thousands of particles each) on the demo's 2 cm grid,
+        # which DEM at W > 1 would turn into spheres larger than a cell; DEM's hard cases need
+        # scenes of real particles (left open on issue 10)
+        return "dem runs real particles: these scenes' coarse parcels are not DEM scenes"
     if scene.models is not None and model not in scene.models:
         return f"scene {scene.number} is for {', '.join(scene.models)} only"
     plant = rd.load_plant(scene.path)
