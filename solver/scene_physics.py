@@ -208,7 +208,7 @@ class DEMParams:
     ``e_wall``/``mu_wall`` those against walls (None: the particle values). The tangential
     dashpot of the linear law is ``eta_t_ratio`` times the normal one. The time step is the
     collision time over ``steps_per_collision`` (50 by default, as MFiX-DEM's ``DTSOLID_FACTOR``;
-    at least 20: at t_c/20 a head-on pair's restitution comes out 0.8 % low, at t_c/50 0.3 %),
+    at least 20: at t_c/20 a head-on pair's restitution came out 0.8 % low),
     the Hertz collision time taken at ``reference_speed_m_s`` (the fastest impact expected;
     slower impacts last longer). ``coarse_graining``: how contacts of a parcel of W > 1 real
     particles (a sphere of W^(1/3) d) scale with W, physics.md 2b's M1-M4 (M1 by default)."""

@@ -167,6 +167,19 @@ class DEMEngine:
         return xi
 
     @ti.func
+    def _record(self, b, I, k, J, xi):
+        """Keep contact J's tangential spring in slot k of particle (id) I's buffer b; the
+        next free slot (a contact beyond ``MAX_CONTACTS`` is counted and keeps no history)."""
+        kn = k
+        if k < MAX_CONTACTS:
+            self.hist_id[b, I, k] = J
+            self.hist_xi[b, I, k] = ti.cast(xi, f32)
+            kn = k + 1
+        else:
+            self.overflow[None] += 1
+        return kn
+
+    @ti.func
     def _contact(self, delta, n, vrel, xi_old, m_eff, r_eff, dt, wall: ti.template()):
         vn = vrel.dot(n)
         vt = vrel - vn * n
@@ -228,12 +241,7 @@ class DEMEngine:
                                                            m_eff, r_eff, dt, False)
                                     F += fc
                                     T += ri * nrm.cross(fc)
-                                    if k < MAX_CONTACTS:
-                                        self.hist_id[b_new, I, k] = J
-                                        self.hist_xi[b_new, I, k] = ti.cast(xi, f32)
-                                        k += 1
-                                    else:
-                                        self.overflow[None] += 1
+                                    k = self._record(b_new, I, k, J, xi)
                 # walls
                 for a in ti.static(range(3)):
                     for side in ti.static(range(2)):
@@ -249,12 +257,7 @@ class DEMEngine:
                                                        dt, True)
                                 F += fc
                                 T += ri * nrm.cross(fc)
-                                if k < MAX_CONTACTS:
-                                    self.hist_id[b_new, I, k] = Jw
-                                    self.hist_xi[b_new, I, k] = ti.cast(xi, f32)
-                                    k += 1
-                                else:
-                                    self.overflow[None] += 1
+                                k = self._record(b_new, I, k, Jw, xi)
             self.force[i] = F
             self.torque[i] = T
 
