@@ -362,7 +362,7 @@ class DEMEngine:
             self.pc.drag_rate[p] = ti.cast(0.0, f32)
 
     @ti.kernel
-    def _clear_sums(self, n: ti.i32):
+    def _clear_dem_sums(self, n: ti.i32):
         for p in range(n):
             self.acc_sum[p] = ti.Vector([0.0, 0.0, 0.0])
 
@@ -456,7 +456,7 @@ class DEMEngine:
         n_sub = max(1, int(math.ceil(dt / self.dt_collision - 1e-9)))
         h = dt / n_sub
         self.max_speed[None] = 0.0
-        self._clear_sums(self.pc.n)
+        self._clear_dem_sums(self.pc.n)
         for _ in range(n_sub):
             self.collision_step(h)
         return n_sub
