@@ -257,6 +257,8 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
         out["failure"] = run_meta["failure"]
     if run_meta.get("interrupted"):
         out["interrupted"] = True
+    if run_meta.get("forecast"):            # run --forecast: estimate's forecast against the run
+        out.update(run_meta["forecast"])
     return out
 
 

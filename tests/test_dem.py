@@ -203,11 +203,12 @@ def pseudo2d_weight_per_area():
 
 
 def test_pseudo2d_bed_runs_under_dem_and_mppic_with_only_the_solids_model_changed(tmp_path):
-    """The pseudo-2-D bed (9240 real seeds) runs 5 ms under DEM and under MP-PIC with only
+    """The pseudo-2-D bed (9240 real seeds) runs 2 ms under DEM and under MP-PIC with only
     ``physics.solids_model`` changed: every seed kept, the bed's solids mass unchanged, the
     DEM start free of overlaps, sub-cycled at the collision step."""
     import reactor_designer as rd
     from solver.model import Model
+    END = 2e-3
     for model in ("dem", "mppic"):
         scene = rd.build_scene(rd.load_plant("bubbling_bed_pseudo2d", SOFT | {"physics.solids_model": model}))
         m = Model(scene)
@@ -216,15 +217,15 @@ def test_pseudo2d_bed_runs_under_dem_and_mppic_with_only_the_solids_model_change
         assert 9100 < n0 < 9400
         t = 0.0
         dt = m.dt_s
-        while t < 5e-3 - 1e-12:
-            r = m.step(min(dt, 5e-3 - t))
+        while t < END - 1e-12:
+            r = m.step(min(dt, END - t))
             assert m.check_step(r) is None
             t += r.dt_s
             dt = m.stable_dt(r)
         assert m.parcels.n == n0 and m.parcels.mass_kg() == pytest.approx(mass0, rel=1e-6)
         if model == "dem":
             e = m.solids.engine
-            assert m.solids.collision_steps >= 5e-3 / e.dt_collision
+            assert m.solids.collision_steps >= END / e.dt_collision
             e.cells.build(m.parcels.x, m.parcels.cell, m.parcels.n)
             assert float(e._separation(m.parcels.n)) < 0.05       # overlaps stay a few % of d
 

@@ -26,8 +26,13 @@ def register(app):
         quiet: bool = typer.Option(False, "--quiet", help="No progress bar."),
         threads: Optional[int] = typer.Option(None, "--threads", help="CPU threads (1 makes runs bit-reproducible)."),
         no_pictures: bool = typer.Option(False, "--no-pictures", help="Skip DIR/plots/ and DIR/vtk/ (about 5 s)."),
+        forecast: Optional[float] = typer.Option(None, "--forecast",
+                                                 help="`estimate`'s wall_time_s: its ratio to this run's wall time "
+                                                      "goes into summary.json (forecast_ratio)."),
     ) -> None:
         """Run a plant: writes DIR/summary.json, DIR/results.h5, DIR/report.xlsx and checkpoints."""
+        import math
+        import time
         from ..export import headline_lines
         from ..runner import RunError, RunFailed, RunInterrupted, run_plant
         from ..templates import PlantError, parse_set
@@ -35,10 +40,16 @@ def register(app):
             overrides = parse_set(set_ or [])
         except PlantError as exc:
             fail(exc)
+        if forecast is not None and not (math.isfinite(forecast) and forecast > 0):
+            fail(f"--forecast: {forecast!r} must be a positive number of wall seconds (estimate's wall_time_s)")
+        t0 = time.perf_counter()
         try:
             summary = run_plant(plant, out, end_time, overrides=overrides, seed=seed, replicates=replicates,
                                 init_from=init_from, arch=arch, threads=threads, resume=resume,
                                 progress=not quiet, pictures=not no_pictures)
+            if forecast is not None:
+                from ..estimate import record_forecast
+                summary = record_forecast(out, forecast, time.perf_counter() - t0)
         except RunError as exc:
             fail(str(exc).splitlines())
         except RunFailed as exc:
@@ -50,6 +61,9 @@ def register(app):
                        f"{summary['wall_time_s']:.1f} s wall -> {out}")
             for line in headline_lines(summary):
                 typer.echo(f"  {line}")
+            if forecast is not None:
+                typer.echo(f"  forecast {forecast:.0f} s, took {summary['run_wall_time_s']:.0f} s "
+                           f"(ratio {summary['forecast_ratio']:.3g})")
 
     @app.command("report")
     def report_cmd(run_dir: Path = typer.Argument(..., help="A run folder (finished or interrupted).")) -> None:

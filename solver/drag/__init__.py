@@ -65,7 +65,7 @@ from ._common import (D_MIN, EPS_G_MIN, G, MU_MIN, PHI_MIN, RE_MIN, RHO_MIN, SLI
                       VSTAR_MIN, VT_MIN, make_beta)
 
 __all__ = ["MODELS", "REQUIRED_MODELS", "FILTERED_MODELS", "beta_func", "needs_filter",
-           "needs_particle_density", "describe", "evaluate", "G", "EPS_G_MIN"]
+           "needs_particle_density", "describe", "evaluate", "G", "EPS_G_MIN", "filter_size_m"]
 
 _LAWS: dict[str, Callable] = {
     # required
@@ -267,3 +267,9 @@ def evaluate(model: str, eps_g, slip, d_p, rho_g, mu_g, rho_p=None, filter_size=
         _ensure_taichi()
         _kernel(model, real)(inp, out)
     return out.reshape(shape)
+
+
+def filter_size_m(params: dict, cell_volume_m3: float) -> float:
+    """The filter width of the filtered (sub-grid) laws, m: the drag's ``filter_size``
+    parameter, by default the cell size (the cube root of a gas cell's volume)."""
+    return float(params.get("filter_size", params.get("filter_size_m", cell_volume_m3 ** (1.0 / 3.0))))

@@ -488,8 +488,8 @@ class DEM:
                                 scene.physics.gravity, gas=gas, interphase=interphase, W=W)
         spec = scene.physics.drag
         self.beta = drag.beta_func(spec.model)
-        self.filter_size = float(spec.params.get("filter_size", spec.params.get("filter_size_m",
-                                                                                 gas.cell_volume ** (1.0 / 3.0))))
+        # filtered laws: the filter width (m), by default the cell size, as for MP-PIC
+        self.filter_size = drag.filter_size_m(spec.params, gas.cell_volume)
         self.sphericity = float(mats[0].sphericity) if mats else 1.0
         self.tau = ti.field(f64, shape=gas.shape)          # no solid stress: zero
         self.removed_mass = self.engine.removed_mass

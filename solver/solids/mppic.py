@@ -105,7 +105,7 @@ class MPPIC:
         self.drag_model = spec.model
         self.beta = drag.beta_func(spec.model)
         # filtered laws: the filter width (m), by default the cell size (cube root of its volume)
-        self.filter_size = float(spec.params.get("filter_size", spec.params.get("filter_size_m", gas.cell_volume ** (1.0 / 3.0))))
+        self.filter_size = drag.filter_size_m(spec.params, gas.cell_volume)
         mats = scene.materials
         self.sphericity = float(mats[0].sphericity) if mats else 1.0
         self.tau = ti.field(f64, shape=gas.shape)

@@ -1,0 +1,121 @@
+"""``reactor-designer accuracy`` and ``reactor-designer estimate`` (contract.md; the
+ladder in reactor_designer/accuracy.py, the forecast in reactor_designer/estimate.py)."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+__all__ = ["register"]
+
+
+def _pairs(items, what: str) -> dict:
+    from ..cli import fail
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            fail(f"{what}: {item!r} must be NAME=VALUE (e.g. pressure_drop_Pa=0.03)")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+def _factors(items) -> dict:
+    from ..cli import fail
+    out = {}
+    for knob, text in _pairs(items, "--factors").items():
+        try:
+            out[knob] = tuple(float(x) for x in text.split(","))
+        except ValueError:
+            fail(f"--factors {knob}={text!r}: must be numbers separated by commas (e.g. parcels=2,4,8)")
+    return out
+
+
+def register(app):
+    from ..cli import SET_HELP, fail
+
+    @app.command("accuracy")
+    def accuracy_cmd(
+        plant: str = typer.Argument(..., help="A plant name (see `list`) or a path to a plant file."),
+        out: Path = typer.Option(..., "--out", help="Output folder; rerun with the same folder to resume."),
+        budget: float = typer.Option(3600.0, "--budget", help="Wall seconds for the whole ladder, reference included."),
+        tolerance: Optional[List[str]] = typer.Option(None, "--tolerance", metavar="Q=REL",
+                                                      help="Relative tolerance of a quantity for the verdict "
+                                                           "(pressure_drop_Pa, bed_height_m, axial_profile, "
+                                                           "gas_temperature_K, solids_temperature_K, flue, "
+                                                           "flue_<species>). Repeatable."),
+        knobs: str = typer.Option("parcels,dt,cells,solids_model", "--knobs",
+                                  help="The knobs to turn, comma-separated."),
+        factors: Optional[List[str]] = typer.Option(None, "--factors", metavar="KNOB=F1,F2",
+                                                    help="Coarsening factors of a knob (default parcels=2,4,8 "
+                                                         "dt=2,4 cells=1.5,2). Repeatable."),
+        end_time: Optional[float] = typer.Option(None, "--end-time", help="Each rung's end time in s (default: the plant's)."),
+        reference: Optional[Path] = typer.Option(None, "--reference", help="A stored reference (JSON) instead of running one."),
+        store_reference: Optional[Path] = typer.Option(None, "--store-reference",
+                                                       help="Write the reference run as a stored reference file."),
+        set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP, metavar="KEY=VALUE"),
+        threads: Optional[int] = typer.Option(None, "--threads", help="CPU threads per rung."),
+        quiet: bool = typer.Option(False, "--quiet", help="No progress lines."),
+    ) -> None:
+        """Accuracy-cost ladder: one knob at a time from a reference; DIR/accuracy.csv, DIR/accuracy.png, DIR/verdict.json."""
+        import shlex
+        import sys
+
+        from ..accuracy import REFERENCE, AccuracyError, run_ladder
+        from ..accuracy_report import write_reference
+        from ..templates import PlantError, parse_set
+        try:
+            overrides = parse_set(set_ or [])
+        except PlantError as exc:
+            fail(exc)
+        if reference is not None and store_reference is not None:
+            fail("--reference and --store-reference: a stored reference is read or written, not both")
+        try:
+            res = run_ladder(plant, out, budget_s=budget, tolerance=_pairs(tolerance, "--tolerance"),
+                             knobs=[k.strip() for k in knobs.split(",") if k.strip()], factors=_factors(factors),
+                             overrides=overrides, end_time_s=end_time, reference_file=reference, threads=threads,
+                             echo=None if quiet else (lambda m: typer.echo(m, err=True)))
+        except AccuracyError as exc:
+            fail(str(exc).splitlines())
+        if store_reference is not None:
+            cmd = "reactor-designer " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+            write_reference(out / REFERENCE, store_reference, cmd)
+            typer.echo(f"stored reference -> {store_reference}")
+        done = sum(1 for r in res["table"] if r["status"] == "done")
+        typer.echo(f"accuracy: {done} of {len(res['table'])} rungs run -> {out}/accuracy.csv, {out}/accuracy.png")
+        for f in res["flags"]:
+            typer.echo(f"flag: {f}")
+        typer.echo(f"verdict: {res['verdict']['text']}")
+
+    @app.command("estimate")
+    def estimate_cmd(
+        plant: str = typer.Argument(..., help="A plant name (see `list`) or a path to a plant file."),
+        set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP, metavar="KEY=VALUE"),
+        end_time: Optional[float] = typer.Option(None, "--end-time", help="The run's end time in s (default: the plant's)."),
+        calibration: Optional[float] = typer.Option(None, "--calibration",
+                                                    help="Simulated seconds of the calibration (default: a tenth of "
+                                                         "the end time, 2 to 20 output intervals)."),
+        threads: Optional[int] = typer.Option(None, "--threads", help="CPU threads, as the run will use."),
+        no_pictures: bool = typer.Option(False, "--no-pictures", help="As the run will: without plots/ and vtk/."),
+    ) -> None:
+        """Forecast a run's wall time, memory and disk from a short calibration on this machine."""
+        from ..estimate import EstimateError, estimate_run
+        from ..templates import PlantError, parse_set
+        try:
+            overrides = parse_set(set_ or [])
+            e = estimate_run(plant, overrides, end_time_s=end_time, calibration_s=calibration, threads=threads,
+                             pictures=not no_pictures)
+        except PlantError as exc:
+            fail(exc)
+        except EstimateError as exc:
+            fail(str(exc))
+        typer.echo(f"{e['plant']}: calibrated on {e['calibration_s']:.4g} s simulated in {e['calibration_wall_s']:.1f} s wall "
+                   f"({e['wall_per_sim_s']:.4g} wall s per simulated s, {e['fixed_s']:.1f} s fixed)")
+        if e["compiled"]:
+            typer.echo(f"  the calibration compiled kernels ({e['compiled']} cache files): a second, warm start "
+                       f"timed the fixed cost, {e['fixed_s']:.1f} s")
+        typer.echo(f"  run to {e['end_time_s']:.4g} s: wall {e['wall_time_s'] / 3600:.3g} h, memory "
+                   f"{e['memory_bytes'] / 2 ** 30:.3g} GiB, disk {e['disk_bytes'] / 2 ** 30:.3g} GiB")
+        typer.echo(f"  record it: reactor-designer run {plant} --forecast {e['wall_time_s']:.0f} ...")
+        typer.echo(f"wall_time_s={e['wall_time_s']:.6g}")
