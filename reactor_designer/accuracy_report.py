@@ -18,7 +18,8 @@ noise). ``worst_error_ratio`` is the largest |error| over its tolerance, ``paret
 rungs no other rung beats in both wall time and worst_error_ratio.
 
 **Verdict**: the cheapest finished rung (wall time) whose |error| is within the tolerance
-of every quantity that has one, with its speed-up over the reference. **Flags**: a knob whose
+of every quantity that has one, with its speed-up over the reference, and the quantities
+whose noise exceeds their tolerance (``unresolved``: within it, but not shown to be). **Flags**: a knob whose
 finer rung lies further from the reference than its coarser one by more than the noise (the
 knob did not converge as refined); a dt rung whose mean step did not grow (the limit did not
 bite); a quantity whose noise alone exceeds its tolerance.
@@ -280,15 +281,20 @@ def report(out: Path, plant: str, ref_rung, rungs, status: dict, skipped: list, 
     flags = _flags(rows, tol, facts)
     cands = [r for r in rows if r["status"] == "done" and r["rung"] != "reference" and r.get("within_tolerance")]
     best = min(cands, key=lambda r: r["wall_time_s"]) if cands else None
+    # the verdict's quantities whose noise alone exceeds their tolerance: within it, not shown to be
+    unresolved = [q for q, (_, _, u) in best["_errors"].items()
+                  if u is not None and _tol(tol, q) is not None and u > _tol(tol, q)] if best else []
     verdict = {"plant": plant, "reference": "stored: " + str(stored.get("command", "")) if stored is not None else "reference",
                "reference_wall_time_s": ref_wall, "tolerance": tol,
                "rung": best["rung"] if best else None, "value": best["value"] if best else None,
                "speedup": (ref_wall / best["wall_time_s"] * (best["simulated_time_s"] / ref_q["simulated_time_s"])
                            if best else None),
+               "unresolved": unresolved,
                "text": (f"{best['rung']} ({best['value']}) keeps every quantity within its tolerance at "
                         f"{ref_wall / best['wall_time_s'] * best['simulated_time_s'] / ref_q['simulated_time_s']:.3g}x "
-                        "the reference's speed" if best else
-                        "no rung keeps every quantity within its tolerance: the reference stands"),
+                        "the reference's speed" + (f"; but the noise of {', '.join(unresolved)} exceeds the tolerance, "
+                                                   "so a longer averaging window must confirm it" if unresolved else "")
+                        if best else "no rung keeps every quantity within its tolerance: the reference stands"),
                "flags": flags}
     table = [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows]
     df = pd.DataFrame(table)

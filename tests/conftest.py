@@ -28,20 +28,22 @@ def taichi_fresh_per_module():
 
 
 @pytest.fixture(autouse=True)
-def taichi_cpu():
+def taichi_cpu(request):
     """Taichi on the CPU for every test; finalised after a test that took long (it compiled).
 
     Taichi reads its kernel-cache index when it starts and writes the kernels it compiled,
     and the index, only when finalised; a kernel compiled in this process is not found again
     by the next model's instance of it. Finalising after each test of more than a few seconds
     lets the later tests (and the next run, and CI) load what it compiled, and a suite stopped
-    part-way keeps what it finished. (Re-initialising costs about 0.2 s.)"""
+    part-way keeps what it finished. (Re-initialising costs about 0.2 s.) A module that sets
+    ``SHARES_ONE_MODEL = True`` keeps one model over its tests (a model's kernels cost ~10 s
+    to load): Taichi is finalised when the next module starts."""
     import solver.runtime
     threads = _threads()
     solver.runtime.init("cpu", threads=threads)
     t0 = time.perf_counter()
     yield
-    if time.perf_counter() - t0 > 3.0:
+    if time.perf_counter() - t0 > 3.0 and not getattr(request.module, "SHARES_ONE_MODEL", False):
         solver.runtime.reset()
         solver.runtime.init("cpu", threads=threads)   # initialised for module fixtures too
 

@@ -10,16 +10,31 @@ from solver.simulation import (IterationInterval, Simulation, SimulationFailure,
 from tiny import tiny_scene
 
 
+# one model for the module, put back to its initial state for each test: loading a model's
+# kernels costs ~10 s, and ``load_state`` is what a guard's retry uses to go back in time
+SHARES_ONE_MODEL = True
+_MODELS = {}
+
+
 @pytest.fixture(scope="module")
 def scene():
     return tiny_scene()
 
 
 def fresh(scene, warm=False):
-    m = Model(scene)
-    m.initialize()
-    if warm:   # the first steps of a new model load its kernels: keep them out of wall-clock tests
+    """The module's model of ``scene`` at its initial state: built once (its kernels loaded
+    by two steps, which the state saved before them undoes) and put back for each test by
+    ``load_state``. ``warm`` (the wall-clock tests: kernels loaded before the clock starts)
+    always holds for a shared model."""
+    if id(scene) not in _MODELS:
+        m = Model(scene)
+        m.initialize()
+        st = m.state()
         Simulation(m, end_time_s=2 * scene.numerics.dt_initial_s).run()
+        _MODELS[id(scene)] = (m, st)
+    m, st = _MODELS[id(scene)]
+    m.load_state(st)
+    m.interphase.deposit()
     return m
 
 
