@@ -48,6 +48,17 @@ def taichi_cpu(request):
         solver.runtime.init("cpu", threads=threads)   # initialised for module fixtures too
 
 
+@pytest.fixture
+def fresh_taichi():
+    """Start this test from a fresh Taichi whatever the test before it did: the one before
+    may take about 3 s, so that whether it was finalised, and with it the field layout this
+    test's cached kernels were compiled for, would vary from run to run."""
+    import solver.runtime
+    solver.runtime.reset()
+    solver.runtime.init("cpu", threads=_threads())
+    yield
+
+
 @pytest.fixture(scope="session")
 def shared_dir():
     return SHARED

@@ -75,6 +75,7 @@ def test_dropped_sphere_rebounds_to_e_squared_h(law):
 
 
 @pytest.mark.parametrize("law", ["linear", "hertz"])
+@pytest.mark.usefixtures("fresh_taichi")
 def test_head_on_pair_conserves_momentum_and_loses_one_minus_e_squared(law):
     """Two spheres of different size and density meet head on: momentum is the same after
     (to f32 round-off of the stored velocities), the relative normal speed is e times the
@@ -202,6 +203,7 @@ def pseudo2d_weight_per_area():
     return 9240 * math.pi / 6 * d ** 3 * rho_p * G * (1 - rho_g / rho_p) / (0.044 * 0.010)
 
 
+@pytest.mark.usefixtures("fresh_taichi")
 def test_pseudo2d_bed_runs_under_dem_and_mppic_with_only_the_solids_model_changed(tmp_path):
     """The pseudo-2-D bed (9240 real seeds) runs 2 ms under DEM and under MP-PIC with only
     ``physics.solids_model`` changed: every seed kept, the bed's solids mass unchanged, the
