@@ -68,17 +68,6 @@ def _tol(tol: dict, q: str):
     return tol.get(q, tol.get("flue") if q.startswith("flue_") else None)
 
 
-def _half_widths(rows: np.ndarray, n_batches: int = 10) -> np.ndarray:
-    """Per-column 95 % half-width of the mean of correlated rows by batch means (NaN if short)."""
-    from .design import _t95
-    b = min(n_batches, len(rows) // 2)
-    if b < 2:
-        return np.full(rows.shape[1], np.nan)
-    m = (len(rows) // b) * b
-    means = rows[len(rows) - m:].reshape(b, -1, rows.shape[1]).mean(axis=1)
-    return _t95(b - 1) * means.std(axis=0, ddof=1) / math.sqrt(b)
-
-
 def run_wall_s(run_dir) -> float | None:
     p = Path(run_dir) / "summary.json"
     if not p.is_file():
@@ -88,13 +77,13 @@ def run_wall_s(run_dir) -> float | None:
 
 def _cost(t, w, first_s: float) -> tuple[float, float]:
     """(wall seconds per simulated second, fixed wall seconds) of a run's stepping: the slope
-    of its wall-clock column after its first output interval (or its first half), when the
-    compiles and the start-up are behind, and the intercept (what the start cost)."""
+    of its wall-clock column from ``estimate.stepping_start`` on, and the intercept (what the
+    start cost)."""
+    from .estimate import stepping_start
     t, w = np.asarray(t, float), np.asarray(w, float)
     if len(t) < 2 or t[-1] <= 0:
         return (float(w[-1] / t[-1]) if len(t) and t[-1] > 0 else 0.0), 0.0
-    k = int(np.searchsorted(t, min(first_s, 0.5 * t[-1]) - 1e-12 if first_s > 0 else 0.5 * t[-1]))
-    k = min(k, len(t) - 2)
+    k = stepping_start(t, first_s if first_s > 0 else t[-1])
     rate = float((w[-1] - w[k]) / (t[-1] - t[k])) if t[-1] > t[k] else float(w[-1] / t[-1])
     return max(rate, 0.0), max(float(w[-1] - rate * t[-1]), 0.0)
 
@@ -102,6 +91,7 @@ def _cost(t, w, first_s: float) -> tuple[float, float]:
 def run_quantities(run_dir) -> dict:
     """A finished run's quantities: ``{"scalars": {q: [value, half-width]}, "profile": {z_m,
     solids_fraction, uncertainty}, wall_time_s, simulated_time_s, mean_dt_s, n_parcels}``."""
+    from .design import batch_means_half_width
     from .results import open_results, read_meta
     run_dir = Path(run_dir)
     s = json.loads((run_dir / "summary.json").read_text())
@@ -124,7 +114,7 @@ def run_quantities(run_dir) -> dict:
     rate, fixed = _cost(t, w, first_s)
     return {"plant": s.get("plant"), "scalars": scalars,
             "profile": {"z_m": [float(v) for v in z], "solids_fraction": [float(v) for v in prof],
-                        "uncertainty": [None if not np.isfinite(v) else float(v) for v in _half_widths(rows)]},
+                        "uncertainty": [batch_means_half_width(rows[:, k]) for k in range(rows.shape[1])]},
             "wall_time_s": float(s["wall_time_s"]), "simulated_time_s": float(s["simulated_time_s"]),
             "wall_per_sim_s": rate, "fixed_wall_s": fixed,
             "mean_dt_s": float(s["simulated_time_s"]) / steps if steps else None,

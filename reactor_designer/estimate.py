@@ -33,7 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["EstimateError", "estimate_run", "calibration_time_s", "record_forecast", "results_bytes"]
+__all__ = ["EstimateError", "estimate_run", "calibration_time_s", "record_forecast", "results_bytes",
+           "stepping_start"]
 
 
 class EstimateError(Exception):
@@ -43,6 +44,17 @@ class EstimateError(Exception):
 def calibration_time_s(end_s: float, output_interval_s: float) -> float:
     """A tenth of the end time, within [2, 20] output intervals, and never beyond the end."""
     return float(min(end_s, max(2.0 * output_interval_s, min(end_s / 10.0, 20.0 * output_interval_s))))
+
+
+def stepping_start(t, first_s: float) -> int:
+    """The row the stepping rate is timed from: the first at or after the first output
+    interval (at most half the run), when the compiles and the start-up are behind; never the
+    last row."""
+    t = np.asarray(t, float)
+    if len(t) < 2:
+        return 0
+    k = int(np.searchsorted(t, min(first_s, 0.5 * t[-1]) - 1e-12))
+    return max(0, min(k, len(t) - 2))
 
 
 def _dir_bytes(path: Path) -> int:
@@ -104,8 +116,7 @@ def _calibrate(plant_arg, overrides, run_dir: Path, cal: float, out_iv: float, t
     with open_results(run_dir / "results.h5") as f:
         ser = read_series(f)
     t, w = np.asarray(ser["time_s"], float), np.asarray(ser["wall_time_s"], float)
-    after = np.where(t >= min(out_iv, 0.5 * cal) - 1e-12)[0]
-    k0 = int(after[0]) if len(after) and after[0] < len(t) - 1 else 0
+    k0 = stepping_start(t, out_iv)
     if len(t) < 2 or t[-1] <= t[k0]:
         raise EstimateError(f"--calibration: {cal:g} s gave too few samples to time the steps "
                             f"(output interval {out_iv:g} s); give a longer calibration")

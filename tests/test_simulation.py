@@ -21,11 +21,10 @@ def scene():
     return tiny_scene()
 
 
-def fresh(scene, warm=False):
+def fresh(scene):
     """The module's model of ``scene`` at its initial state: built once (its kernels loaded
-    by two steps, which the state saved before them undoes) and put back for each test by
-    ``load_state``. ``warm`` (the wall-clock tests: kernels loaded before the clock starts)
-    always holds for a shared model."""
+    by two steps, which the state saved before them undoes, so the wall-clock tests never
+    time a kernel's loading) and put back for each test by ``load_state``."""
     if id(scene) not in _MODELS:
         m = Model(scene)
         m.initialize()
@@ -70,7 +69,7 @@ def test_at_start_and_at_end_callbacks_fire_once(scene):
 
 
 def test_wall_time_limit_stops_the_run(scene):
-    m = fresh(scene, warm=True)
+    m = fresh(scene)
     sim = Simulation(m, end_time_s=100.0, wall_time_limit_s=0.5)
     sim.run()
     assert sim.stop_reason == "wall-time limit"
@@ -79,7 +78,7 @@ def test_wall_time_limit_stops_the_run(scene):
 
 
 def test_wall_time_interval_fires_on_wall_clock(scene):
-    m = fresh(scene, warm=True)
+    m = fresh(scene)
     sim = Simulation(m, end_time_s=100.0, wall_time_limit_s=0.6)
     fired = []
     sim.add_callback("wall", lambda s: fired.append(s.elapsed_wall_s), WallTimeInterval(0.2))
