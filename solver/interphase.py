@@ -86,29 +86,38 @@ class Interphase:
         return i
 
     @ti.func
-    def stencil_corner(self, x, a: ti.template(), c: ti.template()):
-        """Index and trilinear weight of corner c (0..7) of the stencil of x: of the cell
-        centres for ``a = -1``, of the faces of axis ``a`` otherwise (unwrapped, unfolded)."""
+    def stencil_base(self, x, a: ti.template()):
+        """Lower corner and fractional position of x in the trilinear stencil of the cell
+        centres (``a = -1``) or of the faces of axis ``a``: (index, fractions), unwrapped."""
         g = self.g
-        J = ti.Vector([0, 0, 0])
-        wgt = 1.0
+        i0 = ti.Vector([0, 0, 0])
+        fr = ti.Vector([0.0, 0.0, 0.0])
         for b in ti.static(range(3)):
             s = (x[b] - g.origin[b]) / g.h[b] - (0.0 if b == a else 0.5)
-            i0 = ti.cast(ti.floor(s), ti.i32)
-            fr = s - i0
-            if ti.static((c >> b) & 1):
-                J[b] = i0 + 1
-                wgt *= fr
-            else:
-                J[b] = i0
-                wgt *= 1.0 - fr
+            i0[b] = ti.cast(ti.floor(s), ti.i32)
+            fr[b] = s - i0[b]
+        return i0, fr
+
+    @ti.func
+    def stencil_corner(self, i0, fr, c):
+        """Index and trilinear weight of corner ``c`` (0..7, bit b the upper side of axis b)
+        of the stencil at ``i0``, ``fr`` (``stencil_base``). ``c`` is a run-time value: the
+        corner loops are loops, not eight inlined copies (a model's kernels build several
+        times faster, and the parcel kernels are no slower)."""
+        J = i0
+        wgt = 1.0
+        for b in ti.static(range(3)):
+            up = (c >> b) & 1
+            J[b] += up
+            wgt *= fr[b] if up else 1.0 - fr[b]
         return J, wgt
 
     @ti.func
-    def corner_cell(self, x, own, c: ti.template()):
-        """Cell and trilinear weight of corner c (0..7) of the cell-centred stencil of x."""
+    def corner_cell(self, i0, fr, own, c):
+        """Cell and trilinear weight of corner c (0..7) of the cell-centred stencil
+        ``i0``, ``fr`` (``stencil_base(x, -1)``); a corner outside the gas folds onto ``own``."""
         g = self.g
-        J, wgt = self.stencil_corner(x, -1, c)
+        J, wgt = self.stencil_corner(i0, fr, c)
         K, inside = g.wrap_cell(J)
         if not inside or g.fluid[K] == 0:
             K = own
@@ -116,19 +125,21 @@ class Interphase:
 
     @ti.func
     def interp_cell(self, fld: ti.template(), x, own):
+        i0, fr = self.stencil_base(x, -1)
         val = 0.0
-        for c in ti.static(range(8)):
-            J, wgt = self.corner_cell(x, own, c)
+        for c in range(8):
+            J, wgt = self.corner_cell(i0, fr, own, c)
             val += wgt * fld[J]
         return val
 
     @ti.func
     def mean_solids_velocity(self, x, own):
         """Volume-weighted mean solids velocity at x (trilinear, consistent with eps_s)."""
+        i0, fr = self.stencil_base(x, -1)
         num = ti.Vector([0.0, 0.0, 0.0])
         den = 0.0
-        for c in ti.static(range(8)):
-            J, wgt = self.corner_cell(x, own, c)
+        for c in range(8):
+            J, wgt = self.corner_cell(i0, fr, own, c)
             num += wgt * self.vol_v[J]
             den += wgt * self.eps_s[J]
         res = ti.Vector([0.0, 0.0, 0.0])
@@ -142,13 +153,14 @@ class Interphase:
         return self.interp_face_field(self.face[a], a, x, own, ti.Vector([0.0, 0.0, 0.0], dt=f32))
 
     @ti.func
-    def face_corner(self, a: ti.template(), x, own, c: ti.template()):
+    def face_corner(self, a: ti.template(), i0, fr, own, c):
         """Face of axis a and trilinear weight of corner c (0..7) of the face-centred stencil
-        of x; a corner face outside the gas folds onto the own cell's faces."""
+        ``i0``, ``fr`` (``stencil_base(x, a)``); a corner face outside the gas folds onto the
+        own cell's faces."""
         g = self.g
         ea = ti.Vector([0, 0, 0])
         ea[a] = 1
-        J, wgt = self.stencil_corner(x, a, c)
+        J, wgt = self.stencil_corner(i0, fr, c)
         K, inside = g.wrap_face(a, J)
         valid = inside
         if inside:
@@ -160,9 +172,10 @@ class Interphase:
     @ti.func
     def interp_face_field(self, fld: ti.template(), a: ti.template(), x, own, zero):
         """Trilinear interpolation of any face field of axis a to x (``zero`` sets the type)."""
+        i0, fr = self.stencil_base(x, a)
         val = zero
-        for c in ti.static(range(8)):
-            K, wgt = self.face_corner(a, x, own, c)
+        for c in range(8):
+            K, wgt = self.face_corner(a, i0, fr, own, c)
             val += ti.cast(wgt, f32) * fld[K]
         return val
 
@@ -211,15 +224,17 @@ class Interphase:
                 k = vol * ti.cast(pc.rho[p], f64) * D / (1.0 + dt * D)
                 us = v + dt * ti.cast(pc.acc[p], f64)
                 own = self.own_cell(x)
-                for c in ti.static(range(8)):
-                    J, wgt = self.corner_cell(x, own, c)
+                i0, fr = self.stencil_base(x, -1)
+                for c in range(8):
+                    J, wgt = self.corner_cell(i0, fr, own, c)
                     self.eps_s[J] += vol * wgt * inv_v
                     if ti.static(self.mean_velocity_field):
                         self.vol_v[J] += vol * wgt * inv_v * v
                 # the drag on the faces, with the weights that interpolate u_g to the parcel
                 for a in ti.static(range(3)):
-                    for c in ti.static(range(8)):
-                        K, wgt = self.face_corner(a, x, own, c)
+                    i0a, fra = self.stencil_base(x, a)
+                    for c in range(8):
+                        K, wgt = self.face_corner(a, i0a, fra, own, c)
                         if g.face_kind[a][K] != WALL:
                             F = K
                             if ti.static(g.periodic[a]):
@@ -332,8 +347,9 @@ class Interphase:
                 self.pred_vol[own] += vol
                 self.pred_vol_v[own] += vol * ti.cast(pc.v[p], f64)
                 self.pred_vol_x[own] += vol * x
-                for c in ti.static(range(8)):
-                    J, wgt = self.corner_cell(x, own, c)
+                i0, fr = self.stencil_base(x, -1)
+                for c in range(8):
+                    J, wgt = self.corner_cell(i0, fr, own, c)
                     self.eps_s[J] += vol * wgt * inv_v
 
     def deposit_volume(self):

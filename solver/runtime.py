@@ -6,8 +6,12 @@ drops all fields (only done between independent runs).
 """
 from __future__ import annotations
 
+import ast
 import atexit
+import inspect
 import os
+import textwrap
+import weakref
 
 import taichi as ti
 
@@ -59,6 +63,7 @@ def init(arch: str = "cpu", threads: int | None = None, device_memory_GB: float 
         if device_memory_GB:
             kwargs["device_memory_GB"] = float(device_memory_GB)
     _short_source_positions(not debug)
+    _memoise_kernel_sources()
     ti.init(**kwargs)
     _state["arch"] = key
     if not _state.get("atexit"):
@@ -94,6 +99,54 @@ def _short_source_positions(on: bool) -> None:
         line = self.src[k] if 0 <= k < len(self.src) else ""
         return f'File "{self.file}", line {node.lineno + self.lineno_offset}, in {self.func.func.__name__}:\n{line}\n'
     ctx.get_pos_info = get_pos_info
+
+
+def _memoise_kernel_sources() -> None:
+    """Taichi's front end reads a function's source afresh (``inspect.getsourcelines``, which
+    tokenises the whole block, then ``textwrap.fill`` of every line) each time it builds a
+    kernel and each time a ``ti.func`` is inlined into one: about 1600 times for one model,
+    the same few hundred functions over and over, a third of building a model's kernels
+    (measured with cProfile on the tiny test scene, warm cache). Read each function's source
+    once per process; the tree is still parsed afresh for each use (the transformer writes
+    into it), so the kernels built, and their cache keys, are the same. Only for the Taichi
+    version whose front end this was checked against (1.7); another leaves it as it is."""
+    if _state.get("_sources_memoised"):
+        return
+    _state["_sources_memoised"] = True
+    try:
+        from taichi.lang import kernel_impl as ki
+        original = ki._get_tree_and_ctx
+        parameters = list(inspect.signature(original).parameters)
+        ki.getsourcefile, ki.getsourcelines, ki._get_global_vars, ki.ASTTransformerContext
+    except (ImportError, AttributeError, TypeError, ValueError):
+        return
+    if ti.__version__[:2] != (1, 7) or parameters != [
+            "self", "excluded_parameters", "is_kernel", "arg_features", "args", "ast_builder",
+            "is_real_function"]:
+        return
+    sources = weakref.WeakKeyDictionary()     # function -> its source; dies with the function
+
+    def _get_tree_and_ctx(self, excluded_parameters=(), is_kernel=True, arg_features=None,
+                          args=None, ast_builder=None, is_real_function=False):
+        known = sources.get(self.func)
+        if known is None:
+            file = ki.getsourcefile(self.func)
+            src, start_lineno = ki.getsourcelines(self.func)
+            src = [textwrap.fill(line, tabsize=4, width=9999) for line in src]
+            known = sources[self.func] = (file, src, start_lineno, textwrap.dedent("\n".join(src)))
+        file, src, start_lineno, text = known
+        tree = ast.parse(text)
+        tree.body[0].decorator_list = []
+        global_vars = ki._get_global_vars(self.func)
+        if is_kernel or is_real_function:
+            for i in self.template_slot_locations:     # template arguments become globals
+                global_vars[self.arguments[i].name] = args[i]
+        return tree, ki.ASTTransformerContext(
+            excluded_parameters=excluded_parameters, is_kernel=is_kernel, func=self,
+            arg_features=arg_features, global_vars=global_vars, argument_data=args, src=src,
+            start_lineno=start_lineno, file=file, ast_builder=ast_builder,
+            is_real_function=is_real_function)
+    ki._get_tree_and_ctx = _get_tree_and_ctx
 
 
 def cache_dir() -> str:

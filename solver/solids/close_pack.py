@@ -82,8 +82,9 @@ class ClosePackProjection:
                     fr[b] = s - ti.floor(s)
                 # gradient (per cell length) of the trilinear excess at x, as the deposit folds it
                 grad = ti.Vector([0.0, 0.0, 0.0])
+                i0, frc = ip.stencil_base(x, -1)
                 for c in ti.static(range(8)):
-                    K, _ = ip.corner_cell(x, own, c)
+                    K, _ = ip.corner_cell(i0, frc, own, c)
                     e = self.excess[K]
                     if e > 0.0:
                         wb = ti.Vector([0.0, 0.0, 0.0])
