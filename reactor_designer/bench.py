@@ -105,8 +105,11 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
         r = model.step(dt)
         dt = model.stable_dt(r)
     if warmup:
-        # the periodic sort (every sort_interval_steps) compiles at its first call: not in a timing
+        # the periodic sort (every sort_interval_steps) compiles at its first call: not in a
+        # timing; nor the close-pack projection's descent, which a settled bed seldom needs
         model.parcels.compact_and_sort()
+        if getattr(model.solids, "projection", None) is not None:
+            model.solids.projection.load_kernels()
     warm_s = time.perf_counter() - t0
     per = []
     iters = []

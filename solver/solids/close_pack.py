@@ -139,3 +139,9 @@ class ClosePackProjection:
         self.last_rounds = rounds
         self.rounds += rounds
         self.steps += 1
+
+    def load_kernels(self):
+        """Load the descent's kernel now (over no parcels: nothing moves). A bed that needs
+        no round for many steps would otherwise load it at the first step that does, and a
+        timing of that step (``reactor-designer bench``) would charge the loading to it."""
+        self._descend(0)
