@@ -102,8 +102,8 @@ class Interphase:
     def stencil_corner(self, i0, fr, c):
         """Index and trilinear weight of corner ``c`` (0..7, bit b the upper side of axis b)
         of the stencil at ``i0``, ``fr`` (``stencil_base``). ``c`` is a run-time value: the
-        corner loops are loops, not eight inlined copies (a model's kernels build several
-        times faster, and the parcel kernels are no slower)."""
+        corner loops are loops, not eight inlined copies (a model's kernels build 1.7x faster;
+        the deposit runs some 5-10 % slower, the push as fast: README, "Solver")."""
         J = i0
         wgt = 1.0
         for b in ti.static(range(3)):
