@@ -346,11 +346,24 @@ def report(out_dir) -> dict:
            "viscosity_Pa_s": mu, "hold_s": hold, "settle_fraction": meta["settle_fraction"],
            "velocities_m_s": v, "command": meta.get("command"), "points": rows,
            "voidage_treatment": "Ergun at the packed bed's own voidage (layer-mean solids fraction inside the bed "
-                                "over the first point's window), diameter = sphericity x Sauter mean"}
+                                "over the first point's window), diameter = sphericity x Sauter mean",
+           "warnings": _warnings(fit)}
     _write_tables(out, rows)
     _write_plot(out, rows, res)
     write_json_atomic(res, out / "summary.json")
     return res
+
+
+def _warnings(fit: dict) -> list[str]:
+    """What makes the fit weak: a branch of one point (its line rests on that point alone)."""
+    out = []
+    if fit["fixed_points"] < 2:
+        out.append(f"only {fit['fixed_points']} point on the fixed-bed branch: add velocities below "
+                   f"u_mf ({fit['u_mf_m_s']:.3g} m/s) for a fit of Ergun's line")
+    if fit["fluidized_points"] < 2:
+        out.append(f"only {fit['fluidized_points']} point on the fluidized branch: add velocities above "
+                   f"u_mf ({fit['u_mf_m_s']:.3g} m/s) for a plateau")
+    return out
 
 
 _UNITS = {"point": "-", "superficial_velocity_m_s": "m/s", "samples": "-", "pressure_drop_Pa": "Pa",

@@ -126,3 +126,13 @@ def test_fluidized_branch_is_flat_at_the_bed_weight_within_3_percent(tmp_path):
     res = json.loads((out / "summary.json").read_text())
     assert res["plateau_to_weight"] == pytest.approx(1.0, abs=0.03)
     assert res["ergun_ratio"] == pytest.approx(1.0, abs=0.10)
+
+
+def test_a_branch_of_one_point_is_warned_about():
+    """All but one point above u_mf: the fixed-bed line rests on one point, and the summary says so."""
+    from reactor_designer.fluidization import _warnings
+    u = np.array([0.1, 0.3, 0.4, 0.5])
+    e = 4000.0 * u + 9000.0 * u * u
+    fit = fit_u_mf(u, np.where(u < 0.2, e, 1200.0), np.full(4, 5.0), e)
+    assert fit["fixed_points"] == 1
+    assert any("fixed-bed branch" in w for w in _warnings(fit))

@@ -73,4 +73,6 @@ def register(app):
                    f"fixed bed {res['ergun_ratio']:.3f} x Ergun")
         typer.echo(f"u_mf {res['u_mf_m_s']:.4g} ± {res['u_mf_uncertainty_m_s']:.2g} m/s (Ergun {res['ergun_u_mf_m_s']:.4g}, "
                    f"Wen-Yu {res['wen_yu_u_mf_m_s']:.4g}) -> {out}/curve.csv, curve.xlsx, curve.png, summary.json")
+        for w in res["warnings"]:
+            typer.echo(f"warning: {w}")
         typer.echo(f"u_mf_m_s={res['u_mf_m_s']:.6g}")
