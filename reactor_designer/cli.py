@@ -79,6 +79,15 @@ def fail(problems: PlantError | list[str] | str, code: int = 1) -> None:
     raise typer.Exit(code)
 
 
+def overrides_or_fail(sets: Optional[List[str]] = None) -> dict:
+    """``--set KEY=VALUE`` items as overrides for commands: on a malformed item print the
+    problem and exit 1."""
+    try:
+        return parse_set(sets or [])
+    except PlantError as exc:
+        fail(exc)
+
+
 def load_or_fail(plant: str, sets: Optional[List[str]] = None):
     """``load_plant`` for commands: on bad input print the problems and exit 1."""
     try:

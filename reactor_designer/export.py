@@ -47,6 +47,29 @@ def write_json_atomic(obj, path) -> Path:
     return path
 
 
+def write_atomic(path, write) -> Path:
+    """``write(tmp)`` to a temporary name beside ``path`` (same suffix), then moved into place:
+    a reader never sees half a file."""
+    path = Path(path)
+    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    write(tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def write_table(df, csv_path, xlsx_path, sheet: str, unit) -> None:
+    """A table as csv (the column names as they are) and as an xlsx sheet whose header reads
+    ``name [unit(name)]``, each written atomically (``write_atomic``)."""
+    write_atomic(csv_path, lambda p: df.to_csv(p, index=False))
+    xl = df.rename(columns={c: f"{c} [{unit(c)}]" for c in df.columns})
+
+    def write_xlsx(p):
+        with pd.ExcelWriter(p, engine="openpyxl") as xw:
+            xl.to_excel(xw, sheet_name=sheet, index=False)
+            _fit_columns(xw.sheets[sheet])
+    write_atomic(xlsx_path, write_xlsx)
+
+
 def unit_of(key: str) -> str:
     """The unit a key's name says (``..._Pa`` -> Pa); '-' for a plain number."""
     for suf, u in _SUFFIX_UNITS:

@@ -132,7 +132,7 @@ def bed_facts(plant, inlet_name: str | None = None) -> dict:
     mat = next(m for m in scene.materials if m.name == plant.initial_bed.material) \
         if plant.initial_bed.material else scene.materials[0]
     gas = scene.gas
-    rho_g = gas.pressure_Pa * gas.molar_mass_kg_mol / (8.314462618 * gas.temperature_K)
+    rho_g = gas.density_kg_m3
     Y = properties.mass_fractions_of(inlet)
     rho_in = properties.density(Y, inlet.temperature, build.inlet_pressure(plant, inlet))
     area = build.gas_inlet_mass_flow(plant, inlet) / (rho_in * inlet.superficial_velocity)
@@ -375,17 +375,9 @@ _UNITS = {"point": "-", "superficial_velocity_m_s": "m/s", "samples": "-", "pres
 def _write_tables(out: Path, rows):
     import pandas as pd
 
-    from .study_table import _atomic
-    df = pd.DataFrame(rows)
-    _atomic(out / "curve.csv", lambda p: df.to_csv(p, index=False))
-    xl = df.rename(columns={c: f"{c} [{_UNITS.get(c, '-')}]" for c in df.columns})
-
-    def write_xlsx(p):
-        from .export import _fit_columns
-        with pd.ExcelWriter(p, engine="openpyxl") as xw:
-            xl.to_excel(xw, sheet_name="Fluidization", index=False)
-            _fit_columns(xw.sheets["Fluidization"])
-    _atomic(out / "curve.xlsx", write_xlsx)
+    from .export import write_table
+    write_table(pd.DataFrame(rows), out / "curve.csv", out / "curve.xlsx", "Fluidization",
+                lambda c: _UNITS.get(c, "-"))
 
 
 def _write_plot(out: Path, rows, res):
@@ -393,7 +385,7 @@ def _write_plot(out: Path, rows, res):
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
-    from .study_table import _atomic
+    from .export import write_atomic
     u = np.array([r["superficial_velocity_m_s"] for r in rows])
     dp = np.array([r["pressure_drop_Pa"] for r in rows])
     hw = np.nan_to_num(np.array([r["pressure_drop_Pa_uncertainty"] for r in rows]))
@@ -417,5 +409,5 @@ def _write_plot(out: Path, rows, res):
     ax.set_title(f"{res['plant']}: fluidization curve")
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
-    _atomic(out / "curve.png", lambda p: fig.savefig(p, dpi=110))
+    write_atomic(out / "curve.png", lambda p: fig.savefig(p, dpi=110))
     plt.close(fig)

@@ -12,7 +12,6 @@ each varied input, error bars the 95 % half-widths).
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -120,25 +119,12 @@ def _unit(col: str) -> str:
     return unit_of(base)
 
 
-def _atomic(path: Path, write):
-    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
-    write(tmp)
-    os.replace(tmp, path)
-
-
 def write_tables(study, cases, out: Path, status: dict, facts: dict) -> pd.DataFrame:
     """``study.csv``, ``study.xlsx`` and ``plots/`` from what the case folders hold now
     (``facts``: :func:`case_facts`)."""
+    from .export import write_table
     df = pd.DataFrame(study_rows(study, cases, out, status, facts))
-    _atomic(out / "study.csv", lambda p: df.to_csv(p, index=False))
-    xl = df.rename(columns={c: f"{c} [{_unit(c)}]" for c in df.columns})
-
-    def write_xlsx(p):
-        from .export import _fit_columns
-        with pd.ExcelWriter(p, engine="openpyxl") as xw:
-            xl.to_excel(xw, sheet_name="Study", index=False)
-            _fit_columns(xw.sheets["Study"])
-    _atomic(out / "study.xlsx", write_xlsx)
+    write_table(df, out / "study.csv", out / "study.xlsx", "Study", _unit)
     _plots(study, cases, df, out / "plots")
     return df
 
@@ -147,6 +133,8 @@ def _plots(study, cases, df, out: Path):
     import matplotlib
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
+
+    from .export import write_atomic
     inputs = [p for p in dict.fromkeys(k for c in cases for k in c.inputs)]
     if not inputs or df.empty:
         return
@@ -166,5 +154,5 @@ def _plots(study, cases, df, out: Path):
         fig.suptitle(f"{study.name}: {q}")
         fig.tight_layout()
         path = out / f"{q.replace('.', '_')}.png"
-        _atomic(path, lambda p: fig.savefig(p, dpi=100))
+        write_atomic(path, lambda p: fig.savefig(p, dpi=100))
         plt.close(fig)

@@ -33,7 +33,7 @@ def _factors(items) -> dict:
 
 
 def register(app):
-    from ..cli import SET_HELP, fail
+    from ..cli import SET_HELP, fail, overrides_or_fail
 
     @app.command("accuracy")
     def accuracy_cmd(
@@ -64,11 +64,7 @@ def register(app):
 
         from ..accuracy import REFERENCE, AccuracyError, run_ladder
         from ..accuracy_report import write_reference
-        from ..templates import PlantError, parse_set
-        try:
-            overrides = parse_set(set_ or [])
-        except PlantError as exc:
-            fail(exc)
+        overrides = overrides_or_fail(set_)
         if reference is not None and store_reference is not None:
             fail("--reference and --store-reference: a stored reference is read or written, not both")
         try:

@@ -27,7 +27,7 @@ def _quantities(text: str | None, kind: str, option: str) -> list[float] | None:
 
 
 def register(app):
-    from ..cli import SET_HELP, fail
+    from ..cli import SET_HELP, fail, overrides_or_fail
 
     @app.command("fluidization-curve")
     def fluidization_cmd(
@@ -47,11 +47,7 @@ def register(app):
     ) -> None:
         """Fluidization curve and u_mf: DIR/curve.csv, curve.xlsx, curve.png, summary.json (one resumable run in DIR/run)."""
         from ..fluidization import FluidizationError, fluidization_curve
-        from ..templates import PlantError, parse_set
-        try:
-            overrides = parse_set(set_ or [])
-        except PlantError as exc:
-            fail(exc)
+        overrides = overrides_or_fail(set_)
         v = _quantities(velocities, "velocity", "--velocities")
         h = _quantities(hold, "time", "--hold")
         if h is not None and len(h) != 1:

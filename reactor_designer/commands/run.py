@@ -10,7 +10,7 @@ __all__ = ["register"]
 
 
 def register(app):
-    from ..cli import SET_HELP, fail
+    from ..cli import SET_HELP, fail, overrides_or_fail
 
     @app.command("run")
     def run_cmd(
@@ -35,11 +35,7 @@ def register(app):
         import time
         from ..export import headline_lines
         from ..runner import RunError, RunFailed, RunInterrupted, run_plant
-        from ..templates import PlantError, parse_set
-        try:
-            overrides = parse_set(set_ or [])
-        except PlantError as exc:
-            fail(exc)
+        overrides = overrides_or_fail(set_)
         if forecast is not None and not (math.isfinite(forecast) and forecast > 0):
             fail(f"--forecast: {forecast!r} must be a positive number of wall seconds (estimate's wall_time_s)")
         t0 = time.perf_counter()
