@@ -88,6 +88,21 @@ def overrides_or_fail(sets: Optional[List[str]] = None) -> dict:
         fail(exc)
 
 
+def quantities_or_fail(text: Optional[str], kind: str, option: str) -> Optional[List[float]]:
+    """A comma-separated list of quantities with units (``"0.5 m/s,0.9 m/s"``) in SI, or
+    None for None; on an item without a unit, or of another kind, print it and exit 1."""
+    from .units import UnitError, to_si
+    if text is None:
+        return None
+    out = []
+    for item in [x.strip() for x in text.split(",") if x.strip()]:
+        try:
+            out.append(to_si(item, kind))
+        except UnitError as exc:
+            fail(f"{option}: {item!r} {exc}")
+    return out
+
+
 def load_or_fail(plant: str, sets: Optional[List[str]] = None):
     """``load_plant`` for commands: on bad input print the problems and exit 1."""
     try:

@@ -33,8 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["EstimateError", "estimate_run", "calibration_time_s", "record_forecast", "results_bytes",
-           "stepping_start"]
+__all__ = ["EstimateError", "estimate_run", "estimate_study", "batch_makespan_s", "calibration_time_s",
+           "record_forecast", "results_bytes", "stepping_start"]
 
 
 class EstimateError(Exception):
@@ -163,6 +163,63 @@ def estimate_run(plant_arg, overrides: dict | None = None, *, end_time_s: float 
                 "steps_per_sim_s": s["steps"] / cal, "n_parcels": s["n_parcels"]}
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def batch_makespan_s(walls, workers: int) -> float:
+    """Wall time of a batch of cases of these wall times on ``workers`` processes that each
+    take the next case when free, longest first (Graham's LPT rule, within 4/3 of the best
+    schedule): the time the last worker finishes."""
+    import heapq
+    free = [0.0] * max(1, int(workers))
+    for w in sorted((float(x) for x in walls), reverse=True):
+        heapq.heapreplace(free, free[0] + w)
+    return max(free)
+
+
+def estimate_study(study_path, *, workers: int | None = None, calibration_s: float | None = None,
+                   workdir=None, echo=None) -> dict:
+    """The forecast of each case of a study (``reactor_designer.study``) and of the batch:
+    each case calibrated as ``estimate_run`` does, with the threads a case gets in the
+    batch (cores // workers) and the study's end time, seeds and pictures; a case's wall
+    time is its run's times its replicates. The batch: ``batch_makespan_s`` of the cases on
+    ``workers`` (default as ``run_study``: one per core, at most one per case), memory the
+    sum of the ``workers`` largest cases (those that may run at once), disk the sum. The
+    calibrations run one after the other, so what cases running side by side take from each
+    other (memory bandwidth, the cache) is not in the forecast: a lower bound on a busy
+    machine. Returns ``{"cases": [...], "wall_time_s", "memory_bytes", "disk_bytes",
+    "workers", "threads_per_case"}``."""
+    import os
+
+    from .study import StudyError, load_study, study_cases
+    echo = echo or (lambda m: None)
+    try:
+        study, plant_path = load_study(study_path)
+    except StudyError as exc:
+        raise EstimateError(str(exc)) from None
+    cases = study_cases(study)
+    if workers is not None and int(workers) < 1:
+        raise EstimateError(f"--workers: {workers} must be >= 1")
+    n_workers = int(workers) if workers is not None else max(1, min(len(cases), os.cpu_count() or 1))
+    threads = max(1, (os.cpu_count() or 1) // n_workers)
+    end = float(study.end_time) if study.end_time is not None else None
+    rows = []
+    for k, c in enumerate(cases):
+        echo(f"case {c.name} ({k + 1}/{len(cases)}): calibrating")
+        try:
+            e = estimate_run(str(plant_path), c.overrides, end_time_s=end, calibration_s=calibration_s,
+                             threads=threads, pictures=study.pictures, workdir=workdir)
+        except EstimateError as exc:
+            raise EstimateError(f"case {c.name}: {exc}") from None
+        reps = int(study.replicates)
+        rows.append({"case": c.name, "inputs": dict(c.inputs), "replicates": reps,
+                     "wall_time_s": e["wall_time_s"] * reps, "wall_per_sim_s": e["wall_per_sim_s"],
+                     "end_time_s": e["end_time_s"], "memory_bytes": e["memory_bytes"],
+                     "disk_bytes": e["disk_bytes"] * reps, "n_parcels": e["n_parcels"],
+                     "calibration_wall_s": e["calibration_wall_s"], "compiled": e["compiled"]})
+    mem = sorted((r["memory_bytes"] for r in rows), reverse=True)[:n_workers]
+    return {"study": study.name, "cases": rows, "workers": n_workers, "threads_per_case": threads,
+            "wall_time_s": batch_makespan_s([r["wall_time_s"] for r in rows], n_workers),
+            "memory_bytes": int(sum(mem)), "disk_bytes": int(sum(r["disk_bytes"] for r in rows))}
 
 
 FORECAST_KEYS = ("forecast_wall_time_s", "run_wall_time_s", "forecast_ratio")

@@ -26,7 +26,8 @@ __all__ = ["write_report_xlsx", "write_json_atomic", "summary_rows", "headline_l
 SHEETS = ("Summary", "Axial profile", "Radial profiles", "Gas composition", "Balances", "Monitors", "Time series")
 MAX_SERIES_ROWS = 20000
 
-_SUFFIX_UNITS = (("_mole_fractions", "mol/mol"), ("_kg_s", "kg/s"), ("_kg_m3", "kg/m^3"), ("_wt_percent", "wt%"),
+_SUFFIX_UNITS = (("_mole_fractions", "mol/mol"), ("_m2_s2", "m^2/s^2"), ("_kg_s", "kg/s"), ("_kg_m3", "kg/m^3"),
+                 ("_wt_percent", "wt%"),
                  ("_Hz", "Hz"), ("_Pa", "Pa"), ("_N", "N"), ("_m_s", "m/s"), ("_m", "m"), ("_kg", "kg"),
                  ("_s", "s"), ("_K", "K"), ("_W", "W"), ("_J", "J"))
 _HEADLINE_UNITS = {"pressure_drop_Pa": "Pa", "pressure_drop_rows_Pa": "Pa", "bed_height_m": "m",
@@ -199,10 +200,13 @@ def _radial(summary, results_path) -> pd.DataFrame:
     for sec in summary.get("cross_sections") or []:
         for ring in sec["radial_profile"]:
             rows.append({"section_z_m": sec["z_m"], "r_m": ring["r_m"], "solids_fraction": ring["solids_fraction"],
-                         "gas_vertical_velocity_m_s": ring["gas_vertical_velocity_m_s"], "cells": ring["cells"],
+                         "gas_vertical_velocity_m_s": ring["gas_vertical_velocity_m_s"],
+                         "solids_vertical_velocity_m_s": ring.get("solids_vertical_velocity_m_s"),
+                         "granular_temperature_m2_s2": ring.get("granular_temperature_m2_s2"), "cells": ring["cells"],
                          "section_solids_fraction_cv": sec["solids_fraction_cv"],
                          "section_gas_velocity_maldistribution": sec["gas_velocity_maldistribution"]})
-    df = pd.DataFrame(rows, columns=["section_z_m", "r_m", "solids_fraction", "gas_vertical_velocity_m_s", "cells",
+    df = pd.DataFrame(rows, columns=["section_z_m", "r_m", "solids_fraction", "gas_vertical_velocity_m_s",
+                                     "solids_vertical_velocity_m_s", "granular_temperature_m2_s2", "cells",
                                      "section_solids_fraction_cv", "section_gas_velocity_maldistribution"])
     if results_path is not None and summary.get("cross_sections"):
         from .design_sections import section_map

@@ -105,6 +105,8 @@ def _image_data(f):
     for name in ("u_g", "u_s"):
         v = f[f"fields/mean/{name}"][...]
         g.cell_data["gas_velocity_m_s" if name == "u_g" else "solids_velocity_m_s"] = v.reshape(-1, 3, order="F")
+    if "fields/mean/granular_temperature" in f:        # results of an earlier version have none
+        g.cell_data["granular_temperature_m2_s2"] = f["fields/mean/granular_temperature"][...].ravel(order="F")
     return g
 
 

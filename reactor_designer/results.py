@@ -35,9 +35,12 @@ run goes on (``h5py.File(path, "r", libver="latest", swmr=True)``; :func:`open_r
   towards +axis and -axis since the start (names, axes and positions in the meta);
 * ``/monitors/<probe>/time_s`` and ``/monitors/<probe>/<quantity>``: the probes' rows
   (``reactor_designer.probes``);
-* ``/fields/mean/{eps_s, u_g, u_s}``: time averages over the samples inside the averaging
-  window (solids fraction; gas velocity at cell centres, (nx, ny, nz, 3); solids velocity,
-  solids-volume weighted, NaN where no solids passed); ``/fields/mean/n_samples``,
+* ``/fields/mean/{eps_s, u_g, u_s, granular_temperature}``: time averages over the samples
+  inside the averaging window (solids fraction; gas velocity at cell centres, (nx, ny, nz,
+  3); solids velocity, solids-volume weighted, NaN where no solids passed; the granular
+  temperature (m^2/s^2), a third of the solids-volume-weighted variance of the parcels'
+  velocities about their cell's mean at each sample (:func:`cell_granular_temperature`),
+  averaged with the cell's solids volume as weight); ``/fields/mean/n_samples``,
   ``/fields/mean/window_s`` ([t_first, t_last] of the samples averaged).
 * ``/parcels/{time_s, n_total, stride, offset}`` (S,), (S+1,) for offset, and
   ``/parcels/{x, v, d}`` (M, 3)/(M,) (and ``T``, K, with ``heat_transfer``): snapshots of every ``stride``-th parcel, snapshot s
@@ -52,7 +55,7 @@ import os
 import h5py
 import numpy as np
 
-__all__ = ["SERIES", "ResultsWriter", "open_results", "read_series", "read_meta", "RESULTS_NAME"]
+__all__ = ["SERIES", "ResultsWriter", "cell_granular_temperature", "open_results", "read_series", "read_meta", "RESULTS_NAME"]
 
 RESULTS_NAME = "results.h5"
 
@@ -163,6 +166,20 @@ def axial_temperatures(model, heat):
     return t_gas, t_sol
 
 
+def cell_granular_temperature(s_vol, s_vol_v, s_vol_v2) -> np.ndarray:
+    """Granular temperature (m^2/s^2) of each cell's parcels, Theta = (<|v|^2> - |<v>|^2) / 3
+    with <.> the solids-volume-weighted mean over the parcels whose centre the cell holds,
+    from the deposit's sums s_vol = sum V, s_vol_v = sum V v and s_vol_v2 = sum V v*v (per
+    component); 0 where the cell holds no solids. The fluctuation resolved by the parcels:
+    every particle of a parcel moves with it, so under MP-PIC (parcels of many particles)
+    it is the parcel-scale part only, and a cell of one parcel reads 0."""
+    s_vol = np.asarray(s_vol, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        var = (np.asarray(s_vol_v2, dtype=float).sum(axis=-1)
+               - (np.asarray(s_vol_v, dtype=float) ** 2).sum(axis=-1) / s_vol) / s_vol
+    return np.where(s_vol > 0, np.maximum(var, 0.0) / 3.0, 0.0)
+
+
 class ResultsWriter:
     """Callbacks writing ``results.h5`` for one run (see module docstring).
 
@@ -216,6 +233,7 @@ class ResultsWriter:
         self.sum_u_g = np.zeros(self.shape + (3,))
         self.sum_s_vol = np.zeros(self.shape)
         self.sum_s_vol_v = np.zeros(self.shape + (3,))
+        self.sum_s_vol_theta = np.zeros(self.shape)
         self.avg_first = math.nan
         self.avg_last = math.nan
         if resume_state is None:
@@ -242,6 +260,7 @@ class ResultsWriter:
         f.create_dataset("fields/mean/eps_s", shape=self.shape, dtype="f8", fillvalue=np.nan)
         f.create_dataset("fields/mean/u_g", shape=self.shape + (3,), dtype="f8", fillvalue=np.nan)
         f.create_dataset("fields/mean/u_s", shape=self.shape + (3,), dtype="f8", fillvalue=np.nan)
+        f.create_dataset("fields/mean/granular_temperature", shape=self.shape, dtype="f8", fillvalue=np.nan)
         f.create_dataset("fields/mean/n_samples", data=np.int64(0))
         f.create_dataset("fields/mean/window_s", data=np.array([np.nan, np.nan]))
         for name in ("time_s", "n_total", "stride"):
@@ -417,8 +436,10 @@ class ResultsWriter:
             ip = m.interphase
             self.sum_eps_s += m.solids_fraction()
             self.sum_u_g += cell_centre_velocity(m.gas)
-            self.sum_s_vol += ip.s_vol.to_numpy()
-            self.sum_s_vol_v += ip.s_vol_v.to_numpy()
+            s_vol, s_vol_v = ip.s_vol.to_numpy(), ip.s_vol_v.to_numpy()
+            self.sum_s_vol += s_vol
+            self.sum_s_vol_v += s_vol_v
+            self.sum_s_vol_theta += s_vol * cell_granular_temperature(s_vol, s_vol_v, ip.s_vol_v2.to_numpy())
             if self.n_avg == 0:
                 self.avg_first = m.time_s
             self.avg_last = m.time_s
@@ -453,7 +474,9 @@ class ResultsWriter:
             f["fields/mean/u_g"][...] = self.sum_u_g / self.n_avg
             with np.errstate(invalid="ignore", divide="ignore"):
                 us = np.where(self.sum_s_vol[..., None] > 0, self.sum_s_vol_v / self.sum_s_vol[..., None], np.nan)
+                theta = np.where(self.sum_s_vol > 0, self.sum_s_vol_theta / self.sum_s_vol, np.nan)
             f["fields/mean/u_s"][...] = us
+            f["fields/mean/granular_temperature"][...] = theta
             f["fields/mean/n_samples"][()] = self.n_avg
             f["fields/mean/window_s"][...] = [self.avg_first, self.avg_last]
 
@@ -499,7 +522,8 @@ class ResultsWriter:
                    "writer/avg_first": np.float64(self.avg_first), "writer/avg_last": np.float64(self.avg_last),
                    "writer/wall_time_s": np.float64(wall),
                    "writer/sum_eps_s": self.sum_eps_s, "writer/sum_u_g": self.sum_u_g,
-                   "writer/sum_s_vol": self.sum_s_vol, "writer/sum_s_vol_v": self.sum_s_vol_v})
+                   "writer/sum_s_vol": self.sum_s_vol, "writer/sum_s_vol_v": self.sum_s_vol_v,
+                   "writer/sum_s_vol_theta": self.sum_s_vol_theta})
         if self.probes is not None:
             st.update(self.probes.state())
         return st
@@ -520,5 +544,8 @@ class ResultsWriter:
         self.wall_offset_s = float(st["writer/wall_time_s"])
         for k in ("sum_eps_s", "sum_u_g", "sum_s_vol", "sum_s_vol_v"):
             setattr(self, k, np.array(st[f"writer/{k}"], dtype=float))
+        # a checkpoint of an earlier version: the granular temperature's mean starts with it
+        self.sum_s_vol_theta = (np.array(st["writer/sum_s_vol_theta"], dtype=float) if "writer/sum_s_vol_theta" in st
+                                else np.zeros(self.shape))
         if self.probes is not None:
             self.probes.load_state(st)

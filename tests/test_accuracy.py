@@ -192,3 +192,42 @@ def test_step_cost_forecast_learns_a_fixed_cost_per_step():
     assert step_cost_s(pts, 4000.0) == pytest.approx(0.025)
     assert step_cost_s(pts, 0.0) == pytest.approx(0.005)
     assert step_cost_s([(1000.0, 0.02), (2000.0, 0.01)], 500.0) == pytest.approx(0.015)   # falling: the mean
+
+
+def test_batch_makespan_is_the_longest_first_schedule():
+    """Cases of 5, 4, 3, 3, 3 h on 2 workers, each taking the next case when free, longest
+    first: 10 h (5+3 / 4+3+3), within Graham's 4/3 of the best schedule (9 h, found here by
+    trying every assignment) and never below it; on one worker the sum, on five the longest."""
+    import itertools
+
+    from reactor_designer.estimate import batch_makespan_s
+    walls = [5.0, 4.0, 3.0, 3.0, 3.0]
+    best = min(max(sum(w for w, a in zip(walls, split) if a == k) for k in (0, 1))
+               for split in itertools.product((0, 1), repeat=len(walls)))
+    got = batch_makespan_s(walls, 2)
+    assert best == 9.0 and got == 10.0 and best <= got <= 4 / 3 * best
+    assert batch_makespan_s(walls, 1) == sum(walls) and batch_makespan_s(walls, 5) == max(walls)
+
+
+def test_estimate_of_a_study_forecasts_each_case_and_the_batch(tmp_path):
+    """``estimate --study``: a study of two cases of the tiny bed (two velocities), each
+    calibrated on 0.1 s with the threads it will have in the batch (2 workers on this
+    machine's cores); one line per case, and the batch's wall time is the two cases on two
+    workers (the longer of them), its memory the two cases' together, its disk their sum;
+    a study that names no plant is refused naming the file."""
+    import yaml
+    study = {"name": "tiny_velocity", "plant": "demo", "end_time": "0.3 s", "pictures": False,
+             "set": {k: str(v) for k, v in TINY.items()},
+             "vary": {"gas_inlets.air_grid.superficial_velocity": ["0.3 m/s", "0.45 m/s"]}}
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(study))
+    from reactor_designer.estimate import estimate_study
+    e = estimate_study(path, workers=2, calibration_s=0.1)
+    assert [c["case"] for c in e["cases"]] == ["case_000", "case_001"]
+    assert e["workers"] == 2 and e["threads_per_case"] == max(1, (os.cpu_count() or 1) // 2)
+    walls = [c["wall_time_s"] for c in e["cases"]]
+    assert all(w > 0 for w in walls) and e["wall_time_s"] == max(walls)
+    assert e["memory_bytes"] == sum(c["memory_bytes"] for c in e["cases"])
+    assert e["disk_bytes"] == sum(c["disk_bytes"] for c in e["cases"]) > 0
+    r = CliRunner().invoke(app, ["estimate", "--study", str(tmp_path / "nope.yaml")])
+    assert r.exit_code == 1 and "nope.yaml" in r.output and "Traceback" not in r.output

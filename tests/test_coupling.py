@@ -77,3 +77,47 @@ def test_gas_pays_the_drag_the_parcels_feel():
         # and the solids volume on the faces is the parcels' volume
         solids_on_faces = float(np.sum(1.0 - g.eps_face[a].to_numpy()[inner])) * V
         assert solids_on_faces == pytest.approx(vol.sum(), rel=1e-6)
+
+
+def test_granular_temperature_from_the_deposit_matches_the_parcels():
+    """The results' granular temperature reads the deposit's per-cell sums (solids volume,
+    its velocity moments). Parcels in a periodic box with velocities drawn per component at
+    0.3 m/s: each cell's value equals a third of the volume-weighted variance of its own
+    parcels' velocities (cell by floor(x / h), numpy.average), and the cells' mean is the
+    draw's 0.09 m^2/s^2 times the small-sample factor (1 - 1/n) of a cell of n equal parcels,
+    within 15 %."""
+    from reactor_designer.results import cell_granular_temperature
+    size, shape = (0.04, 0.04, 0.06), (4, 4, 6)
+    sc = box_scene(size, shape, periodic=(True, True, True),
+                   materials=(SolidsMaterial("glass", 2500.0, (300e-6,)),),
+                   initial_beds=(InitialBed("glass", 0.0, 0.06, 0.3),),
+                   numerics=Numerics(n_parcels=400, dt_initial_s=1e-3))
+    m = Model(sc)
+    m.initialize()
+    rng = np.random.default_rng(11)
+    pc, n = m.parcels, m.parcels.n
+    v = rng.normal(0.0, 0.3, (n, 3)).astype(np.float32)
+    full = pc.v.to_numpy()
+    full[:n] = v
+    pc.v.from_numpy(full)
+    m.interphase.deposit(1e-3)
+    ip = m.interphase
+    theta = cell_granular_temperature(ip.s_vol.to_numpy(), ip.s_vol_v.to_numpy(), ip.s_vol_v2.to_numpy())
+    x = pc.x.to_numpy()[:n]
+    d = pc.d.to_numpy()[:n].astype(float)
+    vol = pc.w.to_numpy()[:n] * math.pi / 6.0 * d ** 3
+    cell = np.floor(x / np.array(sc.grid.cell_size)).astype(int) % np.array(shape)
+    v64 = v.astype(float)
+    checked, expected, got = 0, [], []
+    for idx in {tuple(c) for c in cell}:
+        sel = np.all(cell == idx, axis=1)
+        if sel.sum() < 2:
+            continue
+        expected.append(0.09 * (1.0 - 1.0 / sel.sum()))
+        got.append(theta[idx])
+        mean = np.average(v64[sel], axis=0, weights=vol[sel])
+        direct = np.average(((v64[sel] - mean) ** 2).sum(axis=1), weights=vol[sel]) / 3
+        assert theta[idx] == pytest.approx(direct, rel=1e-4, abs=1e-9)
+        checked += 1
+    assert checked >= 50
+    assert float(np.mean(got)) == pytest.approx(float(np.mean(expected)), rel=0.15)

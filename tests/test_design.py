@@ -60,9 +60,11 @@ def test_mser5_finds_the_end_of_a_start_up_transient():
     assert mser5_truncation(flat) < 0.1 * t.size
 
 
-def _section_file(path, eps, uz, fluid):
+def _section_file(path, eps, uz, fluid, usz=None, theta=None):
     import h5py
     nx, ny = eps.shape
+    usz = np.full(eps.shape, np.nan) if usz is None else usz
+    theta = np.full(eps.shape, np.nan) if theta is None else theta
     with h5py.File(path, "w") as f:
         f["grid/origin"] = np.array([-0.5, -0.5, 0.0])
         f["grid/cell_size"] = np.array([1.0 / nx, 1.0 / ny, 0.1])
@@ -72,6 +74,10 @@ def _section_file(path, eps, uz, fluid):
         u = np.zeros((nx, ny, 2, 3))
         u[..., 2] = uz[:, :, None]
         f["fields/mean/u_g"] = u
+        us = np.zeros((nx, ny, 2, 3))
+        us[..., 2] = usz[:, :, None]
+        f["fields/mean/u_s"] = us
+        f["fields/mean/granular_temperature"] = np.repeat(theta[:, :, None], 2, axis=2)
         f["fields/mean/n_samples"] = np.int64(10)
 
 
@@ -100,6 +106,64 @@ def test_cross_section_radial_profile_and_maldistribution(tmp_path):
         lo, hi = 0.1 + 0.3 * ((ring["r_m"] - half) / 0.5) ** 2, 0.1 + 0.3 * ((ring["r_m"] + half) / 0.5) ** 2
         assert lo - 1e-9 <= ring["solids_fraction"] <= hi + 1e-9
     assert sum(ring["cells"] for ring in sec["radial_profile"]) == int(fluid.sum())
+
+
+def test_lateral_profile_across_a_pseudo_2d_section(tmp_path):
+    """A 12 x 3 slice (x the long axis): solids fraction 0.2 + 0.1 j across the depth, axial
+    particle velocity a(x) = 0.3 cos(pi x / W) - 0.1 (up in the middle, down at the walls) plus 0.02 j,
+    granular temperature 0.01 + 0.005 j. Each column of the lateral profile is the
+    solids-fraction-weighted mean over its three cells (sum_j e_j q_j / sum_j e_j, worked out
+    here by hand: weights 0.2, 0.3, 0.4 give a mean j of 1.1/0.9), the profile runs along x,
+    and the drag comparison's centre and wall velocities are the weighted means of the
+    central third of the columns and of the two wall columns."""
+    import h5py
+    from reactor_designer.design_sections import cross_sections
+    from reactor_designer.drag_comparison import lateral_summary
+    nx, ny = 12, 3
+    x = -0.5 + (np.arange(nx) + 0.5) / nx
+    j = np.arange(ny)
+    eps = np.tile(0.2 + 0.1 * j, (nx, 1))
+    a = 0.3 * np.cos(np.pi * x) - 0.1
+    usz = a[:, None] + 0.02 * j[None, :]
+    theta = np.tile(0.01 + 0.005 * j, (nx, 1))
+    _section_file(tmp_path / "p.h5", eps, np.ones_like(eps), np.ones((nx, ny), bool), usz=usz, theta=theta)
+    with h5py.File(tmp_path / "p.h5", "r") as f:
+        (sec,) = cross_sections(f, [0.05])
+    assert sec["lateral_axis"] == "x"
+    prof = sec["lateral_profile"]
+    jbar = (0.2 * 0 + 0.3 * 1 + 0.4 * 2) / 0.9
+    assert [p["position_m"] for p in prof] == pytest.approx(list(x))
+    assert [p["solids_vertical_velocity_m_s"] for p in prof] == pytest.approx(list(a + 0.02 * jbar), rel=1e-12)
+    assert [p["granular_temperature_m2_s2"] for p in prof] == pytest.approx([0.01 + 0.005 * jbar] * nx, rel=1e-12)
+    assert [p["solids_fraction"] for p in prof] == pytest.approx([0.3] * nx)
+    lat = lateral_summary(prof)
+    assert lat["centre"] == pytest.approx(np.mean(a[4:8]) + 0.02 * jbar, rel=1e-12)    # columns 4..7 of 12
+    assert lat["wall"] == pytest.approx(0.5 * (a[0] + a[-1]) + 0.02 * jbar, rel=1e-12)
+    assert lat["centre"] > 0 > lat["wall"]
+    assert sec["granular_temperature_mean_m2_s2"] == pytest.approx(0.01 + 0.005 * jbar, rel=1e-12)
+
+
+def test_cell_granular_temperature_is_a_third_of_the_velocity_variance():
+    """Parcels of unequal volumes in three cells (one of them a single parcel): from the
+    deposit's sums (sum V, sum V v, sum V v*v per component) the granular temperature equals a
+    third of the volume-weighted variance of the velocities about the cell's mean, computed
+    directly with numpy.average; 0 for the lone parcel and for an empty cell."""
+    from reactor_designer.results import cell_granular_temperature
+    rng = np.random.default_rng(4)
+    cell = np.array([0] * 50 + [1] * 80 + [2])
+    vol = rng.uniform(0.5, 2.0, cell.size)
+    v = rng.normal([0.1, -0.2, 0.5], [0.3, 0.2, 0.6], (cell.size, 3))
+    n = 4
+    s_vol = np.bincount(cell, vol, n)
+    s_vol_v = np.stack([np.bincount(cell, vol * v[:, a], n) for a in range(3)], axis=-1)
+    s_vol_v2 = np.stack([np.bincount(cell, vol * v[:, a] ** 2, n) for a in range(3)], axis=-1)
+    theta = cell_granular_temperature(s_vol, s_vol_v, s_vol_v2)
+    for c in (0, 1):
+        sel = cell == c
+        mean = np.average(v[sel], axis=0, weights=vol[sel])
+        direct = np.average(((v[sel] - mean) ** 2).sum(axis=1), weights=vol[sel]) / 3
+        assert theta[c] == pytest.approx(direct, rel=1e-10)
+    assert theta[2] == pytest.approx(0.0, abs=1e-12) and theta[3] == 0.0
 
 
 def test_flue_gas_composition_half_width_by_batch_means():

@@ -86,7 +86,11 @@ def register(app):
 
     @app.command("estimate")
     def estimate_cmd(
-        plant: str = typer.Argument(..., help="A plant name (see `list`) or a path to a plant file."),
+        plant: Optional[str] = typer.Argument(None, help="A plant name (see `list`) or a path to a plant file."),
+        study: Optional[Path] = typer.Option(None, "--study", help="A study file instead of a plant: forecast each "
+                                                                   "case and the batch."),
+        workers: Optional[int] = typer.Option(None, "--workers", help="With --study: cases at once, as `study "
+                                                                      "--workers` (default: one per core)."),
         set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP, metavar="KEY=VALUE"),
         end_time: Optional[float] = typer.Option(None, "--end-time", help="The run's end time in s (default: the plant's)."),
         calibration: Optional[float] = typer.Option(None, "--calibration",
@@ -95,9 +99,17 @@ def register(app):
         threads: Optional[int] = typer.Option(None, "--threads", help="CPU threads, as the run will use."),
         no_pictures: bool = typer.Option(False, "--no-pictures", help="As the run will: without plots/ and vtk/."),
     ) -> None:
-        """Forecast a run's wall time, memory and disk from a short calibration on this machine."""
+        """Forecast a run's (or a study batch's) wall time, memory and disk from short calibrations on this machine."""
         from ..estimate import EstimateError, estimate_run
         from ..templates import PlantError, parse_set
+        if (plant is None) == (study is None):
+            fail("give a PLANT or --study STUDY (one of them)")
+        if study is not None:
+            if set_ or end_time is not None or threads is not None or no_pictures:
+                fail("--study: the study file sets the cases' overrides, end time, threads (cores // --workers) and "
+                     "pictures; --set, --end-time, --threads and --no-pictures apply to a PLANT")
+            _estimate_study(study, workers, calibration)
+            return
         try:
             overrides = parse_set(set_ or [])
             e = estimate_run(plant, overrides, end_time_s=end_time, calibration_s=calibration, threads=threads,
@@ -115,3 +127,22 @@ def register(app):
                    f"{e['memory_bytes'] / 2 ** 30:.3g} GiB, disk {e['disk_bytes'] / 2 ** 30:.3g} GiB")
         typer.echo(f"  record it: reactor-designer run {plant} --forecast {e['wall_time_s']:.0f} ...")
         typer.echo(f"wall_time_s={e['wall_time_s']:.6g}")
+
+
+def _estimate_study(study, workers, calibration):
+    from ..cli import fail
+    from ..estimate import EstimateError, estimate_study
+    try:
+        e = estimate_study(study, workers=workers, calibration_s=calibration,
+                           echo=lambda m: typer.echo(m, err=True))
+    except EstimateError as exc:
+        fail(str(exc).splitlines())
+    for r in e["cases"]:
+        reps = f" x {r['replicates']} seeds" if r["replicates"] > 1 else ""
+        typer.echo(f"  {r['case']}: wall {r['wall_time_s'] / 3600:.3g} h{reps} ({r['wall_per_sim_s']:.4g} wall s per "
+                   f"simulated s to {r['end_time_s']:.4g} s), memory {r['memory_bytes'] / 2 ** 30:.3g} GiB, "
+                   f"disk {r['disk_bytes'] / 2 ** 30:.3g} GiB")
+    typer.echo(f"{e['study']}: {len(e['cases'])} cases on {e['workers']} workers ({e['threads_per_case']} threads "
+               f"each): wall {e['wall_time_s'] / 3600:.3g} h, memory {e['memory_bytes'] / 2 ** 30:.3g} GiB at once, "
+               f"disk {e['disk_bytes'] / 2 ** 30:.3g} GiB")
+    typer.echo(f"wall_time_s={e['wall_time_s']:.6g}")

@@ -12,22 +12,8 @@ import typer
 __all__ = ["register"]
 
 
-def _quantities(text: str | None, kind: str, option: str) -> list[float] | None:
-    from ..cli import fail
-    from ..units import UnitError, to_si
-    if text is None:
-        return None
-    out = []
-    for item in [x.strip() for x in text.split(",") if x.strip()]:
-        try:
-            out.append(to_si(item, kind))
-        except UnitError as exc:
-            fail(f"{option}: {item!r} {exc}")
-    return out
-
-
 def register(app):
-    from ..cli import SET_HELP, fail, overrides_or_fail
+    from ..cli import SET_HELP, fail, overrides_or_fail, quantities_or_fail
 
     @app.command("fluidization-curve")
     def fluidization_cmd(
@@ -48,8 +34,8 @@ def register(app):
         """Fluidization curve and u_mf: DIR/curve.csv, curve.xlsx, curve.png, summary.json (one resumable run in DIR/run)."""
         from ..fluidization import FluidizationError, fluidization_curve
         overrides = overrides_or_fail(set_)
-        v = _quantities(velocities, "velocity", "--velocities")
-        h = _quantities(hold, "time", "--hold")
+        v = quantities_or_fail(velocities, "velocity", "--velocities")
+        h = quantities_or_fail(hold, "time", "--hold")
         if h is not None and len(h) != 1:
             fail(f"--hold: {hold!r} must be one time, e.g. \"2 s\"")
         if threads is not None and threads < 1:
