@@ -70,7 +70,7 @@ def test_hindered_settling(law):
     assert abs(eps_s - eps_s0) < 0.01                # still the uniform suspension there
 
 
-def packed_bed():
+def packed_bed(dt_max_s=1e-3):
     """Gas below u_mf through a packed bed, settled for 0.7 s and watched for 0.2 s: returns
     the mean pressure drop, Ergun's at the bed's own voidage and the parcels' mean speed."""
     d, rho_p = 500e-6, 2500.0
@@ -83,7 +83,7 @@ def packed_bed():
                    materials=(SolidsMaterial("glass", rho_p, (d,)),),
                    initial_beds=(InitialBed("glass", 0.0, H0, 0.58),),
                    # no re-sorting, so that parcel i stays parcel i for the drift measurement
-                   numerics=Numerics(n_parcels=4000, dt_initial_s=1e-4, dt_max_s=1e-3, sort_interval_steps=10**9))
+                   numerics=Numerics(n_parcels=4000, dt_initial_s=1e-4, dt_max_s=dt_max_s, sort_interval_steps=10**9))
     m = Model(sc)
     run(m, 0.7)                                     # the bed settles from 0.58 to close pack
     x0 = m.parcels.x.to_numpy()[: m.parcels.n].copy()
@@ -122,6 +122,16 @@ def test_packed_bed_ergun():
     """Gas below u_mf through a packed bed: Ergun's pressure drop at the bed's own voidage."""
     dp, expected, _ = _packed_bed_once()
     assert dp == pytest.approx(expected, rel=0.05)
+
+
+def test_packed_bed_pressure_drop_does_not_depend_on_the_time_step():
+    """The same packed bed at dt_max 2 ms and 0.5 ms: the pressure drop over Ergun's (each at
+    its own voidage) agrees within 2 %. The implicit drag predicts a held parcel to stay: with
+    the gravity that its stops cancel in the prediction, the slip of the 2 ms bed would be
+    overstated by dt g (1 - dp/weight) against the gas's U/eps, 5.5 % more than at 0.5 ms."""
+    coarse, e_coarse, _ = packed_bed(2e-3)
+    fine, e_fine, _ = packed_bed(5e-4)
+    assert coarse / e_coarse == pytest.approx(fine / e_fine, rel=0.02)
 
 
 def test_packed_bed_weight_is_held_by_gas_walls_and_stress():

@@ -181,6 +181,26 @@ class MPPIC:
                 v = ti.Vector([0.0, 0.0, 0.0], dt=f32)
         return x, v, left
 
+    @ti.func
+    def _predicted_acc(self, acc, support):
+        """The acceleration a parcel's next drag is predicted with (``v + dt a_pred``, in the
+        deposit and the push): ``acc`` plus the support the walls and the packing stops gave
+        it in this step (their velocity change over dt), each component only as far as
+        cancelling ``acc``. A parcel held in a packed bed has a_pred near 0 (it is predicted
+        to stay, as it does; with ``acc`` alone its slip carried the gravity the stops cancel,
+        dt g against the interstitial gas velocity: README, fluidization curve); a free one
+        keeps ``acc``; a bounce changes the next prediction by at most ``acc`` for one step."""
+        out = acc
+        zero = ti.cast(0.0, f32)
+        for a in ti.static(range(3)):
+            s = ti.cast(support[a], f32)
+            if acc[a] < zero:
+                s = ti.min(ti.max(s, zero), -acc[a])
+            else:
+                s = ti.max(ti.min(s, zero), -acc[a])
+            out[a] = acc[a] + s
+        return out
+
     @ti.kernel
     def _push(self, n: ti.i32, dt: ti.f64):
         g = self.g
@@ -217,10 +237,14 @@ class MPPIC:
                                             ti.cast(self.sphericity, f32))
                 D = beta / (es_d * rp)
                 acc = grav - gp / rp
-                # the drag uses the rate the gas was given in this step's deposit, so the gas
-                # pays exactly this impulse; the new rate is kept for the next step
+                # the drag uses the rate and the predicted velocity v + dt a_pred the gas was
+                # given in this step's deposit (a_pred: the last step's acceleration less the
+                # support its stops gave, _predicted_acc), so the gas pays exactly this
+                # impulse; the new rate is kept for the next step. A free parcel has a_pred =
+                # acc and this is the implicit (v + dt (D u_g + acc)) / (1 + dt D)
                 Dd = pc.drag_rate[p]
-                vt = (v + dtf * (Dd * ug + acc)) / (1.0 + dtf * Dd)
+                ap = pc.acc[p]
+                vt = v + dtf * acc + dtf * Dd * (ug - v - dtf * ap) / (1.0 + dtf * Dd)
                 es_c = ti.cast(ip.eps_s[own], f32)
                 vol_c = ip.s_vol[own]
                 us = ti.Vector([0.0, 0.0, 0.0], dt=f32)
@@ -279,12 +303,12 @@ class MPPIC:
                                     fl_new[a] *= ti.cast(scale, f32)
                         vt += fl_new - fl
                 pc.drag_rate[p] = ti.cast(D, f32)
-                pc.acc[p] = ti.cast(acc, f32)
                 if not (ti.abs(vt).max() < 1e30):       # catches NaN and inf: the step is refused
                     self.nonfinite[None] += 1
                     vt = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                 x_new = x + ti.cast(vt, f64) * dt
                 xw, vw, left = self._move_with_walls(x, x_new, vt)
+                pc.acc[p] = self._predicted_acc(acc, (vw - vt) / dtf)
                 if left == 0 and (vw - vt).norm() > 0.0:
                     m_p = self._mass(p)
                     self.wall_impulse[None] += m_p * ti.cast(vw - vt, f64)
@@ -333,6 +357,7 @@ class MPPIC:
         relief_speed = ti.cast(RELIEF_CELLS * hmin / dt, f32)
         relief_margin = ti.cast(RELIEF_MARGIN, f32)
         zero = ti.cast(0.0, f32)
+        inv_dt = ti.cast(1.0 / dt, f32)
         # its sums into cells (stops, masses) feed the next kernels, and f64 atomics add in
         # varying order: on one thread wherever the deposits are, so that a run repeats there
         ti.loop_config(serialize=self.ip.serial_scatter)
@@ -405,6 +430,7 @@ class MPPIC:
                         pc.x[p] = xw
                         pc.v[p] = ti.cast(vw, f32)
                         pc.cell[p] = pc.cell_of(xw)
+                        pc.acc[p] = self._predicted_acc(pc.acc[p], (ti.cast(vw, f32) - v) * inv_dt)
             if pc.cell[p] >= 0:
                 self.reaction.add_mass(ip.own_cell(pc.x[p]), self._mass(p))
 
