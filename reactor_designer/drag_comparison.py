@@ -14,7 +14,8 @@ results file, over its averaging window:
 * ``pressure_drop_Pa`` and ``pressure_drop_rows_Pa`` (the contract's two readings) with
   their batch-means 95 % half-widths, and the pressure drop's fluctuation;
 * ``dominant_frequency_Hz``: the peak of the periodogram of ``pressure_drop_rows_Pa``
-  (``design.dominant_frequency_Hz``; the resolution is 1 / the window);
+  (``design.dominant_frequency_Hz``), and ``frequency_resolution_Hz``, 1 / the window: a
+  peak in the first bins is the window's trend, not a resolved bubbling frequency;
 * at each height of the plant's ``monitors.cross_sections`` (6c: 15, 25, 35 mm), from the
   section's ``lateral_profile`` (``design_sections``): the time-averaged axial (vertical)
   particle velocity in the central third of the width and in the two columns of cells at
@@ -140,6 +141,8 @@ def law_row(case_dir: Path, law: str, u_m_s: float, settled_height_m: float, wei
         "pressure_drop_std_Pa": sm.get("pressure_drop_std_Pa"),
         "pressure_drop_to_weight": sm["pressure_drop_Pa"] / weight_per_area_Pa if weight_per_area_Pa > 0 else None,
         "dominant_frequency_Hz": dominant_frequency_Hz(t[win], s["pressure_drop_rows_Pa"][win]) if win.any() else None,
+        # the spectrum's bin width: a peak in the first bin is a trend, not a resolved frequency
+        "frequency_resolution_Hz": 1.0 / float(t[win][-1] - t[win][0]) if win.sum() > 1 else None,
         "bed_height_m": sm["bed_height_m"], "bed_height_m_uncertainty": unc.get("bed_height_m"),
         "bed_expansion": sm["bed_height_m"] / settled_height_m if settled_height_m > 0 else None,
         "lost_fraction": lost_fraction(s),
@@ -187,8 +190,8 @@ def _check_folder(out: Path, meta: dict):
 
 
 def drag_comparison(plant_arg, out_dir, *, laws=None, sweep_m_s=None, sweep_laws=None, overrides=None,
-                    end_time_s: float | None = None, inlet: str | None = None, workers: int | None = None, progress: bool = False, echo=None,
-                    command: str | None = None) -> dict:
+                    end_time_s: float | None = None, inlet: str | None = None, workers: int | None = None,
+                    progress: bool = False, echo=None, command: str | None = None) -> dict:
     """Run the comparison into ``out_dir`` (resumable) and write its tables and plots
     (module docstring); returns ``{"rows", "sweep", "failed"}``.
 

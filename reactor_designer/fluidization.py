@@ -30,8 +30,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["FluidizationError", "wen_yu_u_mf", "ergun_gradient_coefficients", "ergun_u_mf", "sauter_diameter",
-           "default_velocities", "curve_overrides", "plateaus", "fit_u_mf", "fluidization_curve", "SETTLE_FRACTION",
-           "drag_prediction_bias"]
+           "default_velocities", "curve_overrides", "plateaus", "fit_u_mf", "fluidization_curve", "SETTLE_FRACTION"]
 
 SETTLE_FRACTION = 0.5       # the first half of each hold lets the bed settle to the new velocity
 DEFAULT_HOLD_S = 2.0
@@ -333,8 +332,6 @@ def report(out_dir) -> dict:
         r["ergun_pressure_drop_Pa"] = float(e)
         r["branch"] = "fixed" if r["point"] < fit["fixed_points"] else "fluidized"
         r["pressure_drop_to_weight"] = r["pressure_drop_Pa"] / weight
-        r["drag_prediction_bias"] = drag_prediction_bias(r["mean_dt_s"], f["gravity_m_s2"], r["pressure_drop_to_weight"],
-                                                         voidage, r["superficial_velocity_m_s"])
     res = {"plant": meta["plant"], "u_mf_m_s": fit["u_mf_m_s"], "u_mf_uncertainty_m_s": fit["u_mf_uncertainty_m_s"],
            "weight_per_area_Pa": weight, "plateau_Pa": fit["plateau_Pa"],
            "plateau_uncertainty_Pa": fit["plateau_uncertainty_Pa"], "plateau_to_weight": fit["plateau_Pa"] / weight,
@@ -350,34 +347,11 @@ def report(out_dir) -> dict:
            "velocities_m_s": v, "command": meta.get("command"), "points": rows,
            "voidage_treatment": "Ergun at the packed bed's own voidage (layer-mean solids fraction inside the bed "
                                 "over the first point's window), diameter = sphericity x Sauter mean",
-           "warnings": _warnings(fit) + _bias_warnings(rows)}
+           "warnings": _warnings(fit)}
     _write_tables(out, rows)
     _write_plot(out, rows, res)
     write_json_atomic(res, out / "summary.json")
     return res
-
-
-def drag_prediction_bias(dt_s: float, g: float, dp_to_weight: float, voidage: float, u_m_s: float) -> float:
-    """The relative excess of a held (packed) bed's drag that the implicit drag's predicted
-    parcel velocity ``v + dt a`` makes: the parcels' acceleration ``a``, the part of gravity
-    the gas does not carry, g (1 - dp / weight), is in the prediction though the bed's stops
-    cancel it, so the slip is overstated by dt a against the interstitial gas velocity U /
-    eps (README, "Lab validation: the fluidization curve"). 0 once the bed is carried."""
-    share = min(max(1.0 - float(dp_to_weight), 0.0), 1.0)
-    return float(dt_s) * float(g) * share * float(voidage) / float(u_m_s) if u_m_s > 0 else float("nan")
-
-
-def _bias_warnings(rows) -> list[str]:
-    """Fixed-bed points whose pressure drop the time step inflates by more than 5 %."""
-    big = [r for r in rows if r["branch"] == "fixed" and math.isfinite(r["drag_prediction_bias"])
-           and r["drag_prediction_bias"] > 0.05]
-    if not big:
-        return []
-    worst = max(big, key=lambda r: r["drag_prediction_bias"])
-    return [f"the time step inflates the fixed-bed pressure drop: about +{100 * worst['drag_prediction_bias']:.0f} % "
-            f"at {worst['superficial_velocity_m_s']:.4g} m/s (dt {1e3 * worst['mean_dt_s']:.3g} ms; the implicit "
-            f"drag's predicted velocity carries the gravity the bed's stops cancel); a smaller "
-            f"--set numerics.dt_max shrinks it in proportion"]
 
 
 def _warnings(fit: dict) -> list[str]:
@@ -395,7 +369,7 @@ def _warnings(fit: dict) -> list[str]:
 _UNITS = {"point": "-", "superficial_velocity_m_s": "m/s", "samples": "-", "pressure_drop_Pa": "Pa",
           "pressure_drop_Pa_uncertainty": "Pa", "pressure_drop_rows_Pa": "Pa", "bed_height_m": "m",
           "bed_voidage": "-", "solids_inventory_kg": "kg", "ergun_pressure_drop_Pa": "Pa", "branch": "-",
-          "pressure_drop_to_weight": "-", "mean_dt_s": "s", "drag_prediction_bias": "-"}
+          "pressure_drop_to_weight": "-", "mean_dt_s": "s"}
 
 
 def _write_tables(out: Path, rows):

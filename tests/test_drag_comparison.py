@@ -89,3 +89,32 @@ def test_comparison_cases_share_the_base_velocity_run():
     assert math.isclose(cases[2]["velocity_m_s"], 0.5)
     with pytest.raises(DragComparisonError, match="--sweep"):
         comparison_cases(["bvk"], 0.9, [0.5, 0.5004], ["bvk"], "air_grid")
+
+
+@pytest.mark.slow
+def test_drag_comparison_runs_every_law_without_instability(tmp_path):
+    """The README's command on the pseudo-2-D bed (physics.md 6c) under MP-PIC, 0.6 s per run:
+    every law of the library finishes with no guard retry and the solids balance closed, its
+    table row complete; every law with a voidage function carries the bed (pressure drop
+    within 10 % of the weight per area), while Schiller-Naumann (the single sphere, no
+    voidage function) cannot at 0.9 m/s (below 90 % of it); the sweep's rows are complete."""
+    import subprocess
+    import sys
+
+    from reactor_designer.schema import DRAG_MODELS
+    out = tmp_path / "p2d"
+    p = subprocess.run([sys.executable, "-m", "reactor_designer", "drag-comparison", "bubbling_bed_pseudo2d",
+                        "--out", str(out), "--quiet", "--set", "physics.solids_model=mppic", "--end-time", "0.6 s",
+                        "--sweep-models", "bvk,wen_yu"], capture_output=True, text=True, timeout=4 * 3600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    table = pd.read_csv(out / "comparison.csv")
+    assert list(table["drag_law"]) == list(DRAG_MODELS)
+    assert (table["status"] == "done").all() and (table["guard_retries"] == 0).all()
+    assert (table["solids_mass_balance_relative_error"].abs() < 1e-9).all()
+    cols = [c for c in table.columns if c not in ("error",)]
+    assert table[cols].notna().all().all(), table[cols].isna().sum()[lambda s: s > 0]
+    carried = table[table["drag_law"] != "schiller_naumann"]
+    assert np.allclose(carried["pressure_drop_to_weight"], 1.0, atol=0.10)
+    assert float(table.loc[table["drag_law"] == "schiller_naumann", "pressure_drop_to_weight"].iloc[0]) < 0.9
+    sweep = pd.read_csv(out / "sweep.csv")
+    assert len(sweep) == 8 and sweep["lost_fraction"].between(0, 1).all() and (sweep["status"] == "done").all()
