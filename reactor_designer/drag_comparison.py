@@ -357,13 +357,14 @@ def _write_plots(out: Path, rows, profiles, sweep, meta):
     heights = sorted({p["section_z_m"] for p in profiles})
     if heights:
         fig, axes = plt.subplots(1, len(heights), figsize=(4.0 * len(heights), 4.0), sharey=True, squeeze=False)
+        colours = plt.get_cmap("tab20")      # 16 laws: distinct colours, not a 10-colour cycle twice
         for ax, z in zip(axes[0], heights):
-            for law in meta["laws"]:
+            for k, law in enumerate(meta["laws"]):
                 pts = [p for p in profiles if p["drag_law"] == law and p["section_z_m"] == z
                        and p["solids_vertical_velocity_m_s"] is not None]
                 if pts:
                     ax.plot([1000 * p["position_m"] for p in pts], [p["solids_vertical_velocity_m_s"] for p in pts],
-                            marker=".", lw=1, label=law)
+                            marker=".", lw=1, label=law, color=colours(k % 20), ls="-" if k < 10 else "--")
             ax.axhline(0.0, color="0.6", lw=0.8)
             ax.set_title(f"z = {1000 * z:.0f} mm")
             ax.set_xlabel("position across the bed [mm]")

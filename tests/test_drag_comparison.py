@@ -97,7 +97,8 @@ def test_drag_comparison_runs_every_law_without_instability(tmp_path):
     every law of the library finishes with no guard retry and the solids balance closed, its
     table row complete; every law with a voidage function carries the bed (pressure drop
     within 10 % of the weight per area), while Schiller-Naumann (the single sphere, no
-    voidage function) cannot at 0.9 m/s (below 90 % of it); the sweep's rows are complete."""
+    voidage function) cannot at 0.9 m/s (below 90 % of it: it stays packed, below the 35 mm
+    section); the sweep's rows are complete. Measured 2026-12-21: the README's figures."""
     import subprocess
     import sys
 
@@ -111,9 +112,9 @@ def test_drag_comparison_runs_every_law_without_instability(tmp_path):
     assert list(table["drag_law"]) == list(DRAG_MODELS)
     assert (table["status"] == "done").all() and (table["guard_retries"] == 0).all()
     assert (table["solids_mass_balance_relative_error"].abs() < 1e-9).all()
-    cols = [c for c in table.columns if c not in ("error",)]
-    assert table[cols].notna().all().all(), table[cols].isna().sum()[lambda s: s > 0]
     carried = table[table["drag_law"] != "schiller_naumann"]
+    cols = [c for c in table.columns if c != "error"]       # the packed bed has no solids at 35 mm
+    assert carried[cols].notna().all().all(), carried[cols].isna().sum()[lambda s: s > 0]
     assert np.allclose(carried["pressure_drop_to_weight"], 1.0, atol=0.10)
     assert float(table.loc[table["drag_law"] == "schiller_naumann", "pressure_drop_to_weight"].iloc[0]) < 0.9
     sweep = pd.read_csv(out / "sweep.csv")
