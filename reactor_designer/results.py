@@ -55,7 +55,8 @@ import os
 import h5py
 import numpy as np
 
-__all__ = ["SERIES", "ResultsWriter", "cell_granular_temperature", "open_results", "read_series", "read_meta", "RESULTS_NAME"]
+__all__ = ["SERIES", "ResultsWriter", "cell_granular_temperature", "open_results", "read_series", "read_meta",
+           "RESULTS_NAME"]
 
 RESULTS_NAME = "results.h5"
 
