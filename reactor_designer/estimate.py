@@ -191,6 +191,7 @@ def estimate_study(study_path, *, workers: int | None = None, calibration_s: flo
     import os
 
     from .study import StudyError, load_study, study_cases
+    from .templates import PlantError
     echo = echo or (lambda m: None)
     try:
         study, plant_path = load_study(study_path)
@@ -210,6 +211,8 @@ def estimate_study(study_path, *, workers: int | None = None, calibration_s: flo
                              threads=threads, pictures=study.pictures, workdir=workdir)
         except EstimateError as exc:
             raise EstimateError(f"case {c.name}: {exc}") from None
+        except PlantError as exc:
+            raise EstimateError("\n".join(f"case {c.name}: {p}" for p in exc.problems)) from None
         reps = int(study.replicates)
         rows.append({"case": c.name, "inputs": dict(c.inputs), "replicates": reps,
                      "wall_time_s": e["wall_time_s"] * reps, "wall_per_sim_s": e["wall_per_sim_s"],
