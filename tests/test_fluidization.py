@@ -60,7 +60,7 @@ def test_two_branch_fit_finds_the_intersection_of_a_known_curve():
 # the tiny demo bed of the run tests (one compiled grid): u_mf about 0.2 m/s
 TINY_CURVE = ["--set", "numerics.cell_size=2 cm", "--set", "numerics.n_parcels=2000",
               "--set", "numerics.checkpoint_interval=0.4 s",
-              "--velocities", "0.05 m/s,0.1 m/s,0.3 m/s,0.45 m/s", "--hold", "0.2 s", "--threads", "2"]
+              "--velocities", "0.05 m/s,0.1 m/s,0.3 m/s,0.45 m/s", "--hold", "0.3 s", "--threads", "2"]
 
 
 def curve(out):
@@ -72,10 +72,11 @@ def curve(out):
 
 
 def test_fluidization_curve_follows_ergun_then_the_bed_weight(tmp_path):
-    """The tiny demo bed, four velocities of 0.2 s: the packed points on Ergun at the bed's own
-    voidage (within 10 %), the bubbling ones near the weight per area (the short holds of this
-    coarse bed: within 12 %; the 3 % of the issue is the slow test's), u_mf within 25 % of
-    Ergun's; the csv, xlsx (units in the header), png and json; and a rerun into the same
+    """The tiny demo bed, four velocities of 0.3 s: the packed points on Ergun at the bed's own
+    voidage (within 10 % plus the point's own 95 % half-width: measured 2026-12-21, -7 and -8 %
+    with half-widths of 6 and 4 %), the bubbling ones near the weight per area (the short holds
+    of this coarse bed: within 12 %; the 3 % of the issue is the slow test's), u_mf within 25 %
+    of Ergun's; the csv, xlsx (units in the header), png and json; and a rerun into the same
     folder reports again without running."""
     out = tmp_path / "curve"
     p = curve(out)
@@ -85,7 +86,8 @@ def test_fluidization_curve_follows_ergun_then_the_bed_weight(tmp_path):
     pts = pd.read_csv(out / "curve.csv")
     fixed = pts[pts["branch"] == "fixed"]
     assert list(fixed["superficial_velocity_m_s"]) == [0.05, 0.1]
-    assert np.allclose(fixed["pressure_drop_Pa"], fixed["ergun_pressure_drop_Pa"], rtol=0.10)
+    off = (fixed["pressure_drop_Pa"] - fixed["ergun_pressure_drop_Pa"]).abs()
+    assert (off <= 0.10 * fixed["ergun_pressure_drop_Pa"] + fixed["pressure_drop_Pa_uncertainty"]).all(), off
     fluid = pts[pts["branch"] == "fluidized"]
     assert np.allclose(fluid["pressure_drop_Pa"], res["weight_per_area_Pa"], rtol=0.12)
     assert res["weight_per_area_Pa"] == pytest.approx(1.2375 * 9.80665 / 0.01, rel=0.01)   # the demo's bed

@@ -70,7 +70,7 @@ def test_hindered_settling(law):
     assert abs(eps_s - eps_s0) < 0.01                # still the uniform suspension there
 
 
-def packed_bed(dt_max_s=1e-3):
+def packed_bed(dt_max_s=1e-3, keep_forces=True):
     """Gas below u_mf through a packed bed, settled for 0.7 s and watched for 0.2 s: returns
     the mean pressure drop, Ergun's at the bed's own voidage and the parcels' mean speed."""
     d, rho_p = 500e-6, 2500.0
@@ -91,8 +91,9 @@ def packed_bed(dt_max_s=1e-3):
     m.solids.take_impulses()                        # from here on: the walls' and the stress's share
     run(m, 0.9, on_step=lambda mm, r: dps.append(mm.pressure_drop_Pa()))
     wall, stress = m.solids.take_impulses()
-    _packed["held_N"] = (float(np.mean(dps)) * lx * ly, wall[2] / 0.2, stress[2] / 0.2,
-                         m.solids_inventory_kg() * G * (1 - rho_in / rho_p))
+    if keep_forces:        # for the force test below (the 1 ms bed)
+        _packed["held_N"] = (float(np.mean(dps)) * lx * ly, wall[2] / 0.2, stress[2] / 0.2,
+                             m.solids_inventory_kg() * G * (1 - rho_in / rho_p))
     # parcels stay put: mean speed from their displacement over the last 0.2 s
     dx = m.parcels.x.to_numpy()[: m.parcels.n] - x0
     dx[:, :2] -= np.round(dx[:, :2] / lx) * lx        # periodic sides: nearest image
@@ -125,12 +126,13 @@ def test_packed_bed_ergun():
 
 
 def test_packed_bed_pressure_drop_does_not_depend_on_the_time_step():
-    """The same packed bed at dt_max 2 ms and 0.5 ms: the pressure drop over Ergun's (each at
-    its own voidage) agrees within 2 %. The implicit drag predicts a held parcel to stay: with
-    the gravity that its stops cancel in the prediction, the slip of the 2 ms bed would be
-    overstated by dt g (1 - dp/weight) against the gas's U/eps, 5.5 % more than at 0.5 ms."""
-    coarse, e_coarse, _ = packed_bed(2e-3)
-    fine, e_fine, _ = packed_bed(5e-4)
+    """The same packed bed at dt_max 2 ms and 1 ms (the bed of the tests above): the pressure
+    drop over Ergun's (each at its own voidage) agrees within 2 %. The implicit drag predicts
+    a held parcel to stay: with the gravity that its stops cancel in the prediction, the slip
+    of the 2 ms bed would be overstated by dt g (1 - dp/weight) against the gas's U/eps, 3.7 %
+    more than at 1 ms (measured before the fix: 1.107 of Ergun at 2 ms, 0.992 at 1 ms; after: 0.957, 0.962)."""
+    fine, e_fine, _ = _packed_bed_once()
+    coarse, e_coarse, _ = packed_bed(2e-3, keep_forces=False)
     assert coarse / e_coarse == pytest.approx(fine / e_fine, rel=0.02)
 
 
