@@ -129,8 +129,8 @@ def test_packed_bed_pressure_drop_does_not_depend_on_the_time_step():
     """The same packed bed at dt_max 2 ms and 1 ms (the bed of the tests above): the pressure
     drop over Ergun's (each at its own voidage) agrees within 2 %. The implicit drag predicts
     a held parcel to stay: with the gravity that its stops cancel in the prediction, the slip
-    of the 2 ms bed would be overstated by dt g (1 - dp/weight) against the gas's U/eps, 3.7 %
-    more than at 1 ms (measured before the fix: 1.107 of Ergun at 2 ms, 0.992 at 1 ms; after: 0.957, 0.962)."""
+    would be overstated by dt g (1 - dp/weight) against the gas's U/eps, twice as much at 2 ms
+    (measured before the fix: 1.107 of Ergun at 2 ms, 0.992 at 1 ms; after it 0.957, 0.962)."""
     fine, e_fine, _ = _packed_bed_once()
     coarse, e_coarse, _ = packed_bed(2e-3, keep_forces=False)
     assert coarse / e_coarse == pytest.approx(fine / e_fine, rel=0.02)
