@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 from typing import Literal, Mapping
 
-from .scene_checks import _finite, _require
+from .scene_checks import SceneError, _finite, _require
 
 
 @dataclass(frozen=True, eq=False)

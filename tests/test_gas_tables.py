@@ -53,3 +53,11 @@ def test_solid_heat_capacity_of_alumina_from_thermo():
 def test_unknown_chemical_is_refused_by_name():
     with pytest.raises(ValueError, match="unobtainium"):
         properties.solid_heat_capacity("unobtainium", 300.0)
+
+
+def test_a_species_not_in_the_tables_is_refused_by_name(tables):
+    """Asking the tables for a species they lack raises the scene's own error naming it and
+    the species they have (it raised a NameError before: the error class was not imported)."""
+    from solver.scene_checks import SceneError
+    with pytest.raises(SceneError, match="'XYZ'.*N2"):
+        tables.index("XYZ")
