@@ -204,7 +204,7 @@ def drag_comparison(plant_arg, out_dir, *, laws=None, sweep_m_s=None, sweep_laws
     from .export import write_json_atomic
     from .fluidization import FluidizationError, bed_facts
     from .schema import DRAG_MODELS
-    from .study import StudyError, run_study
+    from .study import StudyError, override_text, run_study
     from .templates import PlantError, load_plant
     echo = echo or (lambda m: None)
     overrides = dict(overrides or {})
@@ -245,7 +245,7 @@ def drag_comparison(plant_arg, out_dir, *, laws=None, sweep_m_s=None, sweep_laws
     out.mkdir(parents=True, exist_ok=True)
     write_json_atomic(meta, out / META)
     study = {"name": "drag_comparison", "description": f"{plant.name} under {len(laws)} drag laws",
-             "plant": plant_file, "set": {k: _text(v) for k, v in overrides.items()},
+             "plant": plant_file, "set": {k: override_text(v) for k, v in overrides.items()},
              "cases": [{"name": c["name"], "set": c["set"]} for c in cases],
              "outputs": ["pressure_drop_Pa", "pressure_drop_rows_Pa", "bed_height_m", "solids_inventory_kg"],
              "pictures": False}
@@ -270,10 +270,6 @@ def _settled_height(plant, facts: dict) -> float:
     if bed.height is not None:
         return float(bed.height)
     return float(bed.mass) / (facts["solids_density_kg_m3"] * float(bed.solids_fraction) * facts["area_m2"])
-
-
-def _text(v) -> str:
-    return v if isinstance(v, str) else json.dumps(v) if isinstance(v, (dict, list)) else str(v)
 
 
 def report(out_dir, status: dict | None = None) -> dict:

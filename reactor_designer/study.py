@@ -89,7 +89,8 @@ class Study(Base):
         return self
 
 
-def _text(v) -> str:
+def override_text(v) -> str:
+    """A study value as the text of an override (mappings and lists as JSON)."""
     return v if isinstance(v, str) else json.dumps(v) if isinstance(v, (dict, list)) else str(v)
 
 
@@ -137,19 +138,19 @@ class Case:
 
 
 def study_cases(study: Study) -> list[Case]:
-    common = {k: _text(v) for k, v in study.set.items()}
+    common = {k: override_text(v) for k, v in study.set.items()}
     out = []
     keys = list(study.vary)
     for k, combo in enumerate(itertools.product(*(study.vary[p] for p in keys)) if keys else []):
         inputs = {}
         for p, v in zip(keys, combo):
             if isinstance(v, dict):     # a linked set: several paths that change together
-                inputs.update({q: _text(x) for q, x in v.items()})
+                inputs.update({q: override_text(x) for q, x in v.items()})
             else:
-                inputs[p] = _text(v)
+                inputs[p] = override_text(v)
         out.append(Case(f"case_{k:03d}", {**common, **inputs}, inputs))
     for c in study.cases:
-        inputs = {p: _text(v) for p, v in c.set.items()}
+        inputs = {p: override_text(v) for p, v in c.set.items()}
         out.append(Case(c.name, {**common, **inputs}, inputs))
     return out
 

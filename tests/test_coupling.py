@@ -32,14 +32,23 @@ def _face_interp(u, x, h, a):
     return val
 
 
-def test_gas_pays_the_drag_the_parcels_feel():
-    size, shape = (0.04, 0.04, 0.06), (4, 4, 6)
-    sc = box_scene(size, shape, periodic=(True, True, True),
+SIZE, SHAPE = (0.04, 0.04, 0.06), (4, 4, 6)
+
+
+def _periodic_bed():
+    """400 parcels of 300 um glass at solids fraction 0.3 filling a fully periodic box."""
+    sc = box_scene(SIZE, SHAPE, periodic=(True, True, True),
                    materials=(SolidsMaterial("glass", 2500.0, (300e-6,)),),
                    initial_beds=(InitialBed("glass", 0.0, 0.06, 0.3),),
                    numerics=Numerics(n_parcels=400, dt_initial_s=1e-3))
     m = Model(sc)
     m.initialize()
+    return m
+
+
+def test_gas_pays_the_drag_the_parcels_feel():
+    m = _periodic_bed()
+    sc, shape = m.scene, SHAPE
     rng = np.random.default_rng(7)
     pc, g, n = m.parcels, m.gas, m.parcels.n
     v = rng.normal(0.0, 0.3, (n, 3)).astype(np.float32)
@@ -87,13 +96,8 @@ def test_granular_temperature_from_the_deposit_matches_the_parcels():
     draw's 0.09 m^2/s^2 times the small-sample factor (1 - 1/n) of a cell of n equal parcels,
     within 15 %."""
     from reactor_designer.results import cell_granular_temperature
-    size, shape = (0.04, 0.04, 0.06), (4, 4, 6)
-    sc = box_scene(size, shape, periodic=(True, True, True),
-                   materials=(SolidsMaterial("glass", 2500.0, (300e-6,)),),
-                   initial_beds=(InitialBed("glass", 0.0, 0.06, 0.3),),
-                   numerics=Numerics(n_parcels=400, dt_initial_s=1e-3))
-    m = Model(sc)
-    m.initialize()
+    m = _periodic_bed()
+    sc, shape = m.scene, SHAPE
     rng = np.random.default_rng(11)
     pc, n = m.parcels, m.parcels.n
     v = rng.normal(0.0, 0.3, (n, 3)).astype(np.float32)
