@@ -7,17 +7,26 @@ Shared by every solids model. Kernels:
   vessel is folded back into the parcel's own cell (the mirror rule at a flat wall), so a
   uniform bed deposits a uniform eps_s up to the walls and the deposited volume equals the
   parcels' volume exactly. The implicit drag sums ``k_drag`` and ``k_drag_us`` go to the
-  faces of each axis with the same weights that interpolate the face gas velocity to the
-  parcel (``face_corner``), so the drag the gas pays is the drag the parcels feel (a
-  cell-centred deposit averaged to faces is not the transpose of that interpolation, and
-  in a bubbling bed the two differed by several per cent of the bed weight); walls and
-  inlets are treated as said below. The sums are those of the
+  cells with the same weights, and each face takes the mean of its two cells' sums, as it
+  takes the mean of their solids fractions (``eps_face``): the transpose of how a parcel
+  reads the faces (``interp_faces``: each cell's mean of its two faces, interpolated from the
+  cell centres), so the drag the gas pays is the drag the parcels feel (a cell-centred
+  deposit averaged to faces read back by a face-centred interpolation is not a transpose,
+  and in a bubbling bed the two differed by several per cent of the bed weight).
+  A face-centred stencil (faces read and deposited trilinearly about the faces) is also a
+  transpose, but it sees the layers a packed bed forms at the cell faces (where the packing
+  projection leaves parcels, between the cell-centred nodes it drains): on the tiny demo bed
+  the faces read solids fractions alternating 0.75/0.49/0.68 against the cells' 0.56-0.59,
+  and since the face pressure gradient K (u - u_s)/eps_f is convex in the face's fraction the
+  bed's drag came out some 30 % above the cells' Ergun; the cell means read 0.59-0.61.
+  Walls and inlets are treated as said below. The sums are those of the
   push's semi-implicit drag: with the deposited rate D and the parcel's last non-drag
   acceleration a, the parcel receives ``D/(1 + dt D) (u_g - v - dt a)`` per unit mass, so
   the gas gets ``K = sum m D/(1 + dt D)`` and ``K U_s = sum m D/(1 + dt D) (v + dt a)``.
-  The solids volume goes to the faces the same way (the gas fraction ``eps_face`` of the
-  momentum equation), so the pressure force on the gas and on the parcels is the pressure
-  drop, without a remainder. Wall faces take no share (the gas there is at rest and
+  The face's solids fraction (the gas fraction ``eps_face`` of the momentum equation, the
+  same mean of the two cells that the continuity flux uses) is the transpose of the
+  parcels' reading of the pressure gradient, so the pressure force on the gas and on the
+  parcels is the pressure drop, without a remainder. Wall faces take no share (the gas there is at rest and
   unsolved); inlet and outlet faces keep theirs, per unit volume of their half cell, and
   the pressure gradient on an inlet face follows from that half cell's momentum balance
   (``GasFields.inlet_gradient``), which also gives the inlet pressure of ``pressure_drop_Pa``. The same pass gathers per-cell (nearest-grid-point) statistics the
@@ -25,15 +34,18 @@ Shared by every solids model. Kernels:
   the Sauter diameter and the parcel count; and, trilinear again, the eps_s-weighted
   velocity from which the mean solids velocity at a parcel is interpolated.
 * ``face_data``: after the gas step, one f32 vector per face: gas velocity, pressure
-  gradient and solid-stress gradient along the face's axis, so that the parcel push
-  gathers all three in one trilinear pass per axis. At boundary faces the pressure
+  gradient and solid-stress gradient along the face's axis, and per cell the mean of its
+  two faces of each axis (``face_at_cells``, a 3x3 f32 matrix), so that the parcel push
+  gathers all nine in one trilinear pass over the cell centres (``interp_faces``). At boundary faces the pressure
   gradient on a wall face is taken from the interior face across its cell, on an inlet face
   from the half cell's momentum balance; the stress gradient is zero there (walls act by
   reflection).
 * ``deposit_volume``: the solids fraction of the predicted state, for the packing
   projection, with that state's per-cell volume, momentum and centroid (nearest grid
   point). ``Model.solids_fraction`` calls it again after a step for the end-of-step state.
-* ``interp_cell`` / ``interp_face`` (``ti.func``): trilinear interpolation with the same fold.
+* ``interp_cell`` / ``interp_faces`` (``ti.func``): trilinear interpolation with the same fold;
+  ``interp_face_field`` interpolates a face field trilinearly about the faces (the packing
+  correction velocity, whose divergence within a cell is then the grid's).
 
 Solids velocity statistics are volume-weighted (mass-weighted for a single density).
 """
@@ -42,7 +54,7 @@ import math
 import taichi as ti
 
 from . import runtime
-from .grid import INLET, INTERIOR, OUTLET, WALL
+from .grid import INLET, INTERIOR, OUTLET
 
 f32, f64 = ti.f32, ti.f64
 
@@ -71,8 +83,14 @@ class Interphase:
         self.s_wd2 = ti.field(f64, shape=n)
         self.s_wd3 = ti.field(f64, shape=n)
         self.count = ti.field(ti.i32, shape=n)
+        # the implicit drag sums, cell-centred (trilinear), averaged to the faces in _finish_cells
+        self.k_cell = ti.field(f64, shape=n)
+        self.k_us_cell = ti.Vector.field(3, f64, shape=n)
         fshape = [tuple(n[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
         self.face = [ti.Vector.field(3, f32, shape=fshape[a]) for a in range(3)]
+        # row a: the mean of face_data over the two faces of axis a of each cell, which the
+        # parcels interpolate (trilinear from the cell centres)
+        self.face_at_cells = ti.Matrix.field(3, 3, f32, shape=n)
         self.inv_volume = 1.0 / gas.cell_volume
         self.serial_scatter = runtime.serial_scatter()   # few CPU threads: plain adds beat atomics
 
@@ -148,9 +166,17 @@ class Interphase:
         return res
 
     @ti.func
-    def interp_face(self, a: ti.template(), x, own):
-        """Trilinear interpolation of ``face[a]`` (a 3-vector per face) to x."""
-        return self.interp_face_field(self.face[a], a, x, own, ti.Vector([0.0, 0.0, 0.0], dt=f32))
+    def interp_faces(self, x, own):
+        """The face data at x: row a holds gas velocity, pressure gradient and solid-stress
+        gradient along axis a (f32), the trilinear interpolation of ``face_at_cells`` (each
+        cell's mean of its two faces of each axis), so that the transpose is the deposit's
+        face sums (a face takes the mean of its two cells')."""
+        i0, fr = self.stencil_base(x, -1)
+        val = ti.Matrix.zero(f32, 3, 3)
+        for c in range(8):
+            J, wgt = self.corner_cell(i0, fr, own, c)
+            val += ti.cast(wgt, f32) * self.face_at_cells[J]
+        return val
 
     @ti.func
     def face_corner(self, a: ti.template(), i0, fr, own, c):
@@ -192,12 +218,8 @@ class Interphase:
             self.s_wd2[I] = 0.0
             self.s_wd3[I] = 0.0
             self.count[I] = 0
-        for a in ti.static(range(3)):
-            ti.loop_config(serialize=self.g.serial)
-            for F in ti.grouped(ti.ndrange(*g.k_drag[a].shape)):
-                g.k_drag[a][F] = 0.0
-                g.k_drag_us[a][F] = 0.0
-                g.eps_face[a][F] = 0.0
+            self.k_cell[I] = 0.0
+            self.k_us_cell[I] = ti.Vector([0.0, 0.0, 0.0])
 
     @ti.kernel
     def _clear_mean_velocity(self):
@@ -228,21 +250,12 @@ class Interphase:
                 for c in range(8):
                     J, wgt = self.corner_cell(i0, fr, own, c)
                     self.eps_s[J] += vol * wgt * inv_v
+                    # the drag sums with the same weights; each face takes the mean of its
+                    # two cells', the transpose of how the parcel reads the faces
+                    self.k_cell[J] += k * wgt * inv_v
+                    self.k_us_cell[J] += k * wgt * inv_v * us
                     if ti.static(self.mean_velocity_field):
                         self.vol_v[J] += vol * wgt * inv_v * v
-                # the drag on the faces, with the weights that interpolate u_g to the parcel
-                for a in ti.static(range(3)):
-                    i0a, fra = self.stencil_base(x, a)
-                    for c in range(8):
-                        K, wgt = self.face_corner(a, i0a, fra, own, c)
-                        if g.face_kind[a][K] != WALL:
-                            F = K
-                            if ti.static(g.periodic[a]):
-                                if F[a] == g.shape[a]:     # face n is face 0: one copy sums
-                                    F[a] = 0
-                            g.eps_face[a][F] += vol * wgt * inv_v
-                            g.k_drag[a][F] += k * wgt * inv_v
-                            g.k_drag_us[a][F] += k * wgt * inv_v * us[a]
                 self.s_vol[own] += vol
                 self.s_vol_v[own] += vol * v
                 self.s_vol_v2[own] += vol * v * v
@@ -262,25 +275,33 @@ class Interphase:
         for a in ti.static(range(3)):
             ti.loop_config(serialize=self.g.serial)
             for F in ti.grouped(ti.ndrange(*g.eps_face[a].shape)):
-                # per unit volume of the face's control volume: half a cell on an inlet or
-                # outlet face (the stencil's other half lies outside the vessel)
+                ea = ti.Vector([0, 0, 0])
+                ea[a] = 1
                 kind = g.face_kind[a][F]
-                if kind == INLET or kind == OUTLET:
-                    g.eps_face[a][F] *= 2.0
-                    g.k_drag[a][F] *= 2.0
-                    g.k_drag_us[a][F] *= 2.0
-                # deposited solids fraction -> gas fraction, bounded as the cells are
-                g.eps_face[a][F] = ti.max(1.0 - g.eps_face[a][F], self.eps_g_min)
-            if ti.static(g.periodic[a]):
-                # the duplicate face n of a periodic axis takes face 0's sums (a later loop)
-                ti.loop_config(serialize=self.g.serial)
-                for F in ti.grouped(ti.ndrange(*g.eps_face[a].shape)):
-                    if F[a] == g.shape[a]:
-                        F0 = F
-                        F0[a] = 0
-                        g.eps_face[a][F] = g.eps_face[a][F0]
-                        g.k_drag[a][F] = g.k_drag[a][F0]
-                        g.k_drag_us[a][F] = g.k_drag_us[a][F0]
+                es = 0.0
+                k = 0.0
+                kus = 0.0
+                if kind == INTERIOR:
+                    # the mean of the two cells (a periodic axis's face n wraps onto face 0)
+                    L, _ = g.wrap_cell(F - ea)
+                    R, _ = g.wrap_cell(F)
+                    es = 0.5 * (self.eps_s[L] + self.eps_s[R])
+                    k = 0.5 * (self.k_cell[L] + self.k_cell[R])
+                    kus = 0.5 * (self.k_cell_us(L, a) + self.k_cell_us(R, a))
+                elif kind == INLET or kind == OUTLET:
+                    # half of the cell's sums, per unit volume of the face's half cell
+                    C, _ = g.boundary_cell(a, F)
+                    es = self.eps_s[C]
+                    k = self.k_cell[C]
+                    kus = self.k_cell_us(C, a)
+                # wall faces take no share: the gas there is at rest and unsolved
+                g.eps_face[a][F] = ti.max(1.0 - es, self.eps_g_min)
+                g.k_drag[a][F] = k
+                g.k_drag_us[a][F] = kus
+
+    @ti.func
+    def k_cell_us(self, I, a: ti.template()):
+        return self.k_us_cell[I][a]
 
     def deposit(self, dt: float = 0.0):
         """Solids fraction, drag sums for a step of ``dt`` (s), per-cell statistics."""
@@ -323,9 +344,23 @@ class Interphase:
                         dp = (g.p[R] - g.p[L]) / h
             self.face[a][I] = ti.Vector([g.u[a][I], dp, dtau], dt=f32)
 
+    @ti.kernel
+    def _faces_to_cells(self):
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.face_at_cells.shape)):
+            m = ti.Matrix.zero(f32, 3, 3)
+            for a in ti.static(range(3)):
+                ea = ti.Vector([0, 0, 0])
+                ea[a] = 1
+                mean = ti.cast(0.5, f32) * (self.face[a][I] + self.face[a][I + ea])
+                for q in ti.static(range(3)):
+                    m[a, q] = mean[q]
+            self.face_at_cells[I] = m
+
     def face_data(self, tau):
         for a in range(3):
             self._face_data(a, tau)
+        self._faces_to_cells()
 
     @ti.kernel
     def _deposit_volume(self, n: ti.i32):

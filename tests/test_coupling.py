@@ -1,9 +1,10 @@
 """Gas-parcel coupling: what the gas is given is what the parcels receive.
 
-The drag the push gives a parcel, ``m D/(1 + dt D) (u_g(x_p) - v - dt a)``, interpolates the
-face gas velocity trilinearly; the gas's face sums must be the transpose of that
-interpolation, or the bed's weight and the pressure drop part ways. Checked here against an
-independent NumPy interpolation, in a fully periodic box (no walls, so nothing is folded).
+The drag the push gives a parcel, ``m D/(1 + dt D) (u_g(x_p) - v - dt a)``, reads the face gas
+velocity as the trilinear interpolation, from the cell centres, of each cell's mean of its
+two faces; the gas's face sums must be the transpose of that interpolation, or the bed's
+weight and the pressure drop part ways. Checked here against an independent NumPy
+interpolation, in a fully periodic box (no walls, so nothing is folded).
 """
 import math
 
@@ -16,10 +17,13 @@ from solver.scene import InitialBed, Numerics, SolidsMaterial
 
 
 def _face_interp(u, x, h, a):
-    """Trilinear interpolation of a periodic face field of axis a (shape n + e_a) to points x."""
+    """A periodic face field of axis a (shape n + e_a, face n = face 0) at points x: each
+    cell's mean of its two faces, interpolated trilinearly from the cell centres."""
     n = np.array(u.shape) - np.eye(3, dtype=int)[a]
+    lo = u[tuple(slice(0, n[b]) for b in range(3))]
+    cell = 0.5 * (lo + np.roll(lo, -1, axis=a))
     val = np.zeros(len(x))
-    s = x / h - np.where(np.arange(3) == a, 0.0, 0.5)
+    s = x / h - 0.5
     i0 = np.floor(s).astype(int)
     fr = s - i0
     for c in range(8):
@@ -28,7 +32,7 @@ def _face_interp(u, x, h, a):
             up = (c >> b) & 1
             idx.append((i0[:, b] + up) % n[b])
             w *= fr[:, b] if up else 1.0 - fr[:, b]
-        val += w * u[tuple(idx)]
+        val += w * cell[tuple(idx)]
     return val
 
 
