@@ -70,11 +70,11 @@ def test_hindered_settling(law):
     assert abs(eps_s - eps_s0) < 0.01                # still the uniform suspension there
 
 
-def packed_bed(dt_max_s=1e-3, keep_forces=True):
+def packed_bed(dt_max_s=1e-3, keep_forces=True, d=500e-6, U=0.08):
     """Gas below u_mf through a packed bed, settled for 0.7 s and watched for 0.2 s: returns
-    the mean pressure drop, Ergun's at the bed's own voidage and the parcels' mean speed."""
-    d, rho_p = 500e-6, 2500.0
-    U = 0.08                                        # u_mf of these beads is about 0.25 m/s
+    the mean pressure drop, Ergun's at the bed's own voidage and the parcels' mean speed.
+    By default 0.5 mm glass at 0.08 m/s (u_mf about 0.25 m/s)."""
+    rho_p = 2500.0
     lx, ly, lz, H0 = 0.02, 0.02, 0.2, 0.1
     rho_in = 101325.0 / (AIR.specific_gas_constant * 293.15)
     sc = box_scene((lx, ly, lz), (2, 2, 40), periodic=(True, True, False), gas=AIR,
@@ -137,6 +137,23 @@ def test_packed_bed_pressure_drop_does_not_depend_on_the_time_step():
     fine, e_fine, _ = _packed_bed_once()
     coarse, e_coarse, _ = packed_bed(2e-3, keep_forces=False)
     assert coarse / e_coarse == pytest.approx(fine / e_fine, rel=0.03)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="open: held parcels of a fine powder keep an approach velocity "
+                   "(README, fluidization curve: 1.34 x Ergun measured 2026-12-22)")
+def test_fine_powder_packed_bed_ergun_at_a_long_time_step():
+    """A packed bed of 100 um glass (u_mf about 10 mm/s) at 4 mm/s and dt_max 4 ms, where the
+    drag rate D is about 155 1/s and dt D about 0.6: the pressure drop should be Ergun's at the
+    bed's own voidage within 5 %. Measured 2026-12-22: 750 Pa against 559 (1.34 x). The
+    parcels, whose positions the packing correction holds (0.1 mm/s), keep a velocity: -23
+    mm/s after the push, -7.5 mm/s after the correction (whose relief and close-pack
+    projection move positions without velocity), their predicted acceleration about -4 m/s^2,
+    so the gas is given a solids velocity of -11 mm/s against its own 10 mm/s: twice the
+    true slip (while the held parcel's 1/(1 + dt D) takes it back to 0.62). Where that is
+    fixed, this test passes and the xfail goes."""
+    dp, expected, _ = packed_bed(4e-3, keep_forces=False, d=100e-6, U=0.004)
+    assert dp == pytest.approx(expected, rel=0.05)
 
 
 def test_packed_bed_weight_is_held_by_gas_walls_and_stress():
