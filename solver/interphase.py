@@ -33,10 +33,12 @@ Shared by every solids model. Kernels:
   collision models need: volume-weighted mean velocity and its variance per direction,
   the Sauter diameter and the parcel count; and, trilinear again, the eps_s-weighted
   velocity from which the mean solids velocity at a parcel is interpolated.
-* ``face_data``: after the gas step, one f32 vector per face: gas velocity, pressure
-  gradient and solid-stress gradient along the face's axis, and per cell the mean of its
-  two faces of each axis (``face_at_cells``, a 3x3 f32 matrix), so that the parcel push
-  gathers all nine in one trilinear pass over the cell centres (``interp_faces``). At boundary faces the pressure
+* ``face_data``: after the gas step, per gas cell the mean over its two faces of each axis
+  of the face's gas velocity, pressure gradient and solid-stress gradient along that axis
+  (``face_at_cells``, a 3x3 f32 matrix; ``face_value`` gives one face's), so that the
+  parcel push gathers all nine in one trilinear pass over the cell centres
+  (``interp_faces``). ``face_pressure_gradient`` returns one axis's face gradients for the
+  diagnostics (the inlet pressure of ``pressure_drop_Pa``). At boundary faces the pressure
   gradient on a wall face is taken from the interior face across its cell, on an inlet face
   from the half cell's momentum balance; the stress gradient is zero there (walls act by
   reflection).
@@ -51,6 +53,7 @@ Solids velocity statistics are volume-weighted (mass-weighted for a single densi
 """
 import math
 
+import numpy as np
 import taichi as ti
 
 from . import runtime
@@ -86,11 +89,10 @@ class Interphase:
         # the implicit drag sums, cell-centred (trilinear), averaged to the faces in _finish_cells
         self.k_cell = ti.field(f64, shape=n)
         self.k_us_cell = ti.Vector.field(3, f64, shape=n)
-        fshape = [tuple(n[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
-        self.face = [ti.Vector.field(3, f32, shape=fshape[a]) for a in range(3)]
         # row a: the mean of face_data over the two faces of axis a of each cell, which the
         # parcels interpolate (trilinear from the cell centres)
         self.face_at_cells = ti.Matrix.field(3, 3, f32, shape=n)
+        self._tau = None              # the stress field of the last face_data
         self.inv_volume = 1.0 / gas.cell_volume
         self.serial_scatter = runtime.serial_scatter()   # few CPU threads: plain adds beat atomics
 
@@ -313,54 +315,70 @@ class Interphase:
         self._finish_cells()
 
     # ------------------------------------------------------------------ face data
-    @ti.kernel
-    def _face_data(self, a: ti.template(), tau: ti.template()):
+    @ti.func
+    def face_value(self, a: ti.template(), I, tau: ti.template()):
+        """Gas velocity, pressure gradient and solid-stress gradient (f32) on face I of axis a."""
         g = self.g
         h = ti.static(g.h[a])
-        ti.loop_config(serialize=self.g.serial)
-        for I in ti.grouped(ti.ndrange(*self.face[a].shape)):
-            ea = ti.Vector([0, 0, 0])
-            ea[a] = 1
-            kind = g.face_kind[a][I]
-            dp = 0.0
-            dtau = 0.0
-            if kind == INTERIOR:
-                L, _ = g.wrap_cell(I - ea)
-                R, _ = g.wrap_cell(I)
-                dp = (g.p[R] - g.p[L]) / h
-                dtau = (tau[R] - tau[L]) / h
-            elif g.is_fluid(I - ea) + g.is_fluid(I) == 1:
-                C, side = g.boundary_cell(a, I)
-                if kind == OUTLET:
-                    dp = ti.cast(side, f64) * (g.patch_pressure[g.face_patch[a][I]] - g.p[C]) / (0.5 * h)
-                elif kind == INLET:
-                    dp = g.inlet_gradient(a, I)
-                else:
-                    # the interior face on the far side of the gas cell
-                    Fw, ok = g.solved_face(a, I)
-                    if ok and g.face_kind[a][Fw] == INTERIOR:
-                        L, _ = g.wrap_cell(Fw - ea)
-                        R, _ = g.wrap_cell(Fw)
-                        dp = (g.p[R] - g.p[L]) / h
-            self.face[a][I] = ti.Vector([g.u[a][I], dp, dtau], dt=f32)
+        ea = ti.Vector([0, 0, 0])
+        ea[a] = 1
+        kind = g.face_kind[a][I]
+        dp = 0.0
+        dtau = 0.0
+        if kind == INTERIOR:
+            L, _ = g.wrap_cell(I - ea)
+            R, _ = g.wrap_cell(I)
+            dp = (g.p[R] - g.p[L]) / h
+            dtau = (tau[R] - tau[L]) / h
+        elif g.is_fluid(I - ea) + g.is_fluid(I) == 1:
+            C, side = g.boundary_cell(a, I)
+            if kind == OUTLET:
+                dp = ti.cast(side, f64) * (g.patch_pressure[g.face_patch[a][I]] - g.p[C]) / (0.5 * h)
+            elif kind == INLET:
+                dp = g.inlet_gradient(a, I)
+            else:
+                # the interior face on the far side of the gas cell
+                Fw, ok = g.solved_face(a, I)
+                if ok and g.face_kind[a][Fw] == INTERIOR:
+                    L, _ = g.wrap_cell(Fw - ea)
+                    R, _ = g.wrap_cell(Fw)
+                    dp = (g.p[R] - g.p[L]) / h
+        return ti.Vector([g.u[a][I], dp, dtau], dt=f32)
 
     @ti.kernel
-    def _faces_to_cells(self):
+    def _face_data(self, tau: ti.template()):
+        """Each gas cell's mean of its two faces of each axis (every face is evaluated by its
+        two cells: cheaper than a face field of its own, 36 B per cell)."""
         ti.loop_config(serialize=self.g.serial)
         for I in ti.grouped(ti.ndrange(*self.face_at_cells.shape)):
             m = ti.Matrix.zero(f32, 3, 3)
-            for a in ti.static(range(3)):
-                ea = ti.Vector([0, 0, 0])
-                ea[a] = 1
-                mean = ti.cast(0.5, f32) * (self.face[a][I] + self.face[a][I + ea])
-                for q in ti.static(range(3)):
-                    m[a, q] = mean[q]
+            if self.g.fluid[I]:
+                for a in ti.static(range(3)):
+                    ea = ti.Vector([0, 0, 0])
+                    ea[a] = 1
+                    mean = ti.cast(0.5, f32) * (self.face_value(a, I, tau) + self.face_value(a, I + ea, tau))
+                    for q in ti.static(range(3)):
+                        m[a, q] = mean[q]
             self.face_at_cells[I] = m
 
     def face_data(self, tau):
-        for a in range(3):
-            self._face_data(a, tau)
-        self._faces_to_cells()
+        self._face_data(tau)
+        self._tau = tau
+
+    @ti.kernel
+    def _face_column(self, a: ti.template(), q: ti.template(), tau: ti.template(), out: ti.types.ndarray()):
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.g.face_kind[a].shape)):
+            out[I] = self.face_value(a, I, tau)[q]
+
+    def face_pressure_gradient(self, a: int):
+        """The pressure gradient (Pa/m, f32) on every face of axis a as the last ``face_data``
+        gave it to the parcels (an inlet face's from its half cell's momentum balance)."""
+        if self._tau is None:
+            raise RuntimeError("face_pressure_gradient before the first face_data")
+        out = np.zeros(self.g.face_kind[a].shape, dtype=np.float32)
+        self._face_column(a, 1, self._tau, out)
+        return out
 
     @ti.kernel
     def _deposit_volume(self, n: ti.i32):

@@ -363,7 +363,7 @@ class Model:
             a = patch.axis
             h = g.cell_size[a]
             # the face's pressure gradient from its half cell's momentum balance (face data)
-            dpdx = self.interphase.face[a].to_numpy()[..., 1]
+            dpdx = self.interphase.face_pressure_gradient(a)
             for f in patch.faces:
                 c = f.copy()
                 if patch.side == 1:
