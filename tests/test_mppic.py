@@ -146,7 +146,7 @@ def test_fine_powder_packed_bed_ergun_at_a_long_time_step():
     """A packed bed of 100 um glass (u_mf about 10 mm/s) at 4 mm/s and dt_max 4 ms, where the
     drag rate D is about 155 1/s and dt D about 0.6: the pressure drop should be Ergun's at the
     bed's own voidage within 5 %. Measured 2026-12-22: 750 Pa against 559 (1.34 x). The
-    parcels, whose positions the packing correction holds (0.1 mm/s), keep a velocity: -23
+    parcels, whose positions the packing correction holds (0.5 mm/s), keep a velocity: -23
     mm/s after the push, -7.5 mm/s after the correction (whose relief and close-pack
     projection move positions without velocity), their predicted acceleration about -4 m/s^2,
     so the gas is given a solids velocity of -11 mm/s against its own 10 mm/s: twice the
