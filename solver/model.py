@@ -359,11 +359,14 @@ class Model:
         p = self.gas.p.to_numpy()
         g = self.scene.grid
         pin, area_in, zin = 0.0, 0.0, 0.0
+        gradients = {}           # per axis: the faces' pressure gradient (one kernel pass each)
         for patch in ins:
             a = patch.axis
             h = g.cell_size[a]
             # the face's pressure gradient from its half cell's momentum balance (face data)
-            dpdx = self.interphase.face_pressure_gradient(a)
+            if a not in gradients:
+                gradients[a] = self.interphase.face_pressure_gradient(a)
+            dpdx = gradients[a]
             for f in patch.faces:
                 c = f.copy()
                 if patch.side == 1:
