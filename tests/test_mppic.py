@@ -70,7 +70,7 @@ def test_hindered_settling(law):
     assert abs(eps_s - eps_s0) < 0.01                # still the uniform suspension there
 
 
-def packed_bed(dt_max_s=1e-3, keep_forces=True, d=500e-6, U=0.08):
+def packed_bed(dt_max_s=1e-3, keep_forces=True, d=500e-6, U=0.08, n_parcels=4000):
     """Gas below u_mf through a packed bed, settled for 0.7 s and watched for 0.2 s: returns
     the mean pressure drop, Ergun's at the bed's own voidage and the parcels' mean speed.
     By default 0.5 mm glass at 0.08 m/s (u_mf about 0.25 m/s)."""
@@ -83,7 +83,7 @@ def packed_bed(dt_max_s=1e-3, keep_forces=True, d=500e-6, U=0.08):
                    materials=(SolidsMaterial("glass", rho_p, (d,)),),
                    initial_beds=(InitialBed("glass", 0.0, H0, 0.58),),
                    # no re-sorting, so that parcel i stays parcel i for the drift measurement
-                   numerics=Numerics(n_parcels=4000, dt_initial_s=1e-4, dt_max_s=dt_max_s, sort_interval_steps=10**9))
+                   numerics=Numerics(n_parcels=n_parcels, dt_initial_s=1e-4, dt_max_s=dt_max_s, sort_interval_steps=10**9))
     m = Model(sc)
     run(m, 0.7)                                     # the bed settles from 0.58 to close pack
     x0 = m.parcels.x.to_numpy()[: m.parcels.n].copy()
@@ -131,29 +131,56 @@ def test_packed_bed_pressure_drop_does_not_depend_on_the_time_step():
     a held parcel to stay: with the gravity that its stops cancel in the prediction, the slip
     would be overstated by dt g (1 - dp/weight) against the gas's U/eps, twice as much at 2 ms
     (measured before the fix: 1.107 of Ergun at 2 ms, 0.992 at 1 ms, 11.6 % apart; after it
-    0.962 and 0.957; with the face fractions from the cells 0.974 and 0.954). What stays is
-    the semi-implicit drag's 1/(1 + dt D) that a held parcel keeps (about 1 % between these
-    steps) and the voidage each bed settles to (Ergun moves 10 % per 0.01 of it)."""
+    0.962 and 0.957; with the face fractions from the cells 0.974 and 0.954; since a held
+    parcel keeps no more velocity than it realised and is predicted at the full drag of a
+    parcel at rest, 0.963 and 0.954). What stays is mostly the voidage each bed settles to
+    (Ergun moves 10 % per 0.01 of it)."""
     fine, e_fine, _ = _packed_bed_once()
     coarse, e_coarse, _ = packed_bed(2e-3, keep_forces=False)
     assert coarse / e_coarse == pytest.approx(fine / e_fine, rel=0.03)
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="open: held parcels of a fine powder keep an approach velocity "
-                   "(README, fluidization curve: 1.34 x Ergun measured 2026-12-22)")
-def test_fine_powder_packed_bed_ergun_at_a_long_time_step():
+_fine = {}
+
+
+def _fine_powder_beds():
     """A packed bed of 100 um glass (u_mf about 10 mm/s) at 4 mm/s and dt_max 4 ms, where the
-    drag rate D is about 155 1/s and dt D about 0.6: the pressure drop should be Ergun's at the
-    bed's own voidage within 5 %. Measured 2026-12-22: 750 Pa against 559 (1.34 x). The
-    parcels, whose positions the packing correction holds (0.5 mm/s), keep a velocity: -23
-    mm/s after the push, -7.5 mm/s after the correction (whose relief and close-pack
-    projection move positions without velocity), their predicted acceleration about -4 m/s^2,
-    so the gas is given a solids velocity of -11 mm/s against its own 10 mm/s: twice the
-    true slip (while the held parcel's 1/(1 + dt D) takes it back to 0.62). Where that is
-    fixed, this test passes and the xfail goes."""
-    dp, expected, _ = packed_bed(4e-3, keep_forces=False, d=100e-6, U=0.004)
-    assert dp == pytest.approx(expected, rel=0.05)
+    drag rate D is about 155 1/s and dt D about 0.6, with 3000, 4000 and 5000 parcels: each
+    bed's pressure drop over Ergun's at its own voidage (the beds settle differently: one bed
+    alone scatters by several per cent)."""
+    if "ratios" not in _fine:
+        _fine["ratios"] = []
+        for n in (3000, 4000, 5000):
+            dp, expected, _ = packed_bed(4e-3, keep_forces=False, d=100e-6, U=0.004, n_parcels=n)
+            _fine["ratios"].append(dp / expected)
+    return _fine["ratios"]
+
+
+@pytest.mark.slow
+def test_fine_powder_packed_bed_within_10_percent_of_ergun_at_a_long_time_step():
+    """The fine-powder beds above (dt D about 0.6): the mean pressure drop over Ergun's within
+    10 %. Measured 2026-12-22: 1.335 (1.277, 1.322, 1.405) when a held parcel kept the
+    approach velocity the packing correction never let it move at and the semi-implicit
+    1/(1 + dt D) of a free parcel; 1.065 (1.072, 1.047, 1.077) since a parcel keeps no more
+    velocity than it realised in the step, the stops may cancel the drag's acceleration in
+    the prediction, and a stop's handed-out reaction stays out of it (README, fluidization
+    curve)."""
+    ratios = _fine_powder_beds()
+    assert float(np.mean(ratios)) == pytest.approx(1.0, abs=0.10)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="open: the fine powder's layer at the distributor (README, fluidization "
+                   "curve: 1.065 x Ergun measured 2026-12-22)")
+def test_fine_powder_packed_bed_ergun_at_a_long_time_step():
+    """The same beds' mean within 5 % of Ergun. Measured 2026-12-22: 1.065. The middle of
+    each bed is within a few per cent of the drag a parcel at rest should feel; its layer at
+    the distributor is not (1.3 to 1.5 there): the correction's relief moves its parcels
+    toward the bottom wall, where the wall-folded deposit reads room (0.584 against 0.60
+    inside), and the close-pack projection moves them back, so they keep a share of each
+    step's approach. Where that is fixed, this test passes and the xfail goes."""
+    ratios = _fine_powder_beds()
+    assert float(np.mean(ratios)) == pytest.approx(1.0, abs=0.05)
 
 
 def test_packed_bed_weight_is_held_by_gas_walls_and_stress():

@@ -44,6 +44,13 @@ class ParcelStore:
         self._tmp_v64 = ti.Vector.field(3, f64, shape=cap)
         self._tmp_v32 = ti.Vector.field(3, f32, shape=cap)
         self._tmp_s32 = ti.field(f32, shape=cap)
+        # the sort's vector buffers hold nothing between sorts: a step's kernels may hand a
+        # per-parcel value on to the next kernel of the same step through them (MP-PIC: the
+        # drag-inclusive acceleration from the push to the correction, the positions before
+        # the close-pack projection), never across a step (a sort may come between)
+        self.scratch_x = self._tmp_v64
+        self.scratch_v = self._tmp_v32
+        self.scratch_s = self._tmp_s32
         self._tmp_s64 = ti.field(f64, shape=cap) if self.density_f64 else None
         self._count = ti.field(ti.i32, shape=n_cells + 1)
         self._n_field = ti.field(ti.i32, shape=())

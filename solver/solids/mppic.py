@@ -8,7 +8,9 @@ Per parcel, each step, after the gas step:
    ``D = beta / (eps_s rho_p)`` from the scene's drag law, eps_s capped below close pack.
    D is the rate deposited at the start of the step (computed in the previous push, one
    step behind the slip), so the gas sees this very impulse implicitly; the new D and the
-   non-drag acceleration are kept for the next deposit.
+   predicted acceleration (the push's non-drag acceleration less the support the walls and
+   stops gave, which may cancel the drag's too: ``_predicted_acc``) are kept for the next
+   deposit.
 3. Solid stress (Harris & Crighton 1994) ``tau = P_s eps_s^b / max(eps_cp - eps_s,
    eps_reg (1 - eps_s))``, singular at close pack, so no time step follows from its wave
    speed. Two treatments (``physics.mppic.stress_treatment``):
@@ -32,6 +34,9 @@ Per parcel, each step, after the gas step:
      among nearly packed neighbours, which the grid's linearised, cell-linear correction
      cannot drain) is then relieved on the parcels' positions (``solver.solids.close_pack``:
      rounds of descent on the deposit's excess, in about 4 % of a bubbling box's steps).
+     At the end a parcel keeps no more velocity than it realised in the step
+     (``_keep_realised_velocity``: the relief, the dispersal and the projection move
+     positions without velocity, and against its motion that is a stop).
      In that box the 99.9th-percentile cell now stays within 0.02 of close pack at every
      step after 0.2 s (peaks 0.609-0.614, seeds 0-2); without the projection it exceeded
      that in 0.1-4.9 % of the steps, peaking at 0.62-0.63;
@@ -182,24 +187,32 @@ class MPPIC:
         return x, v, left
 
     @ti.func
-    def _predicted_acc(self, acc, support):
+    def _predicted_acc(self, acc, room, support):
         """The acceleration a parcel's next drag is predicted with (``v + dt a_pred``, in the
-        deposit and the push): ``acc`` plus the support the walls and the packing stops gave
-        it in this step (their velocity change over dt), each component only as far as
-        cancelling ``acc``. A parcel held in a packed bed has a_pred near 0 (it is predicted
-        to stay, as it does; with ``acc`` alone its slip carried the gravity the stops cancel,
-        dt g against the interstitial gas velocity: README, fluidization curve); a free one
-        keeps ``acc``; a bounce changes the next prediction by at most ``acc`` for one step."""
+        deposit and the push), and what is left of ``room``: ``acc`` (the push's non-drag
+        acceleration, or a_pred so far) plus the support the walls and the packing stops gave
+        the parcel in this step (their velocity change over dt), each component only as far
+        as cancelling ``room``, what is left to cancel of the parcel's whole acceleration in
+        the push (``acc`` and the drag's). A parcel held in a packed bed is predicted to stay,
+        as it does: a_pred = -(the drag's acceleration), so that its next drag is the full
+        ``D (u_g - v)`` of a parcel at rest, converging by ``dt D / (1 + dt D)`` a step (with
+        a_pred = 0 it kept the semi-implicit ``1 / (1 + dt D)`` of a parcel free to move, 0.62
+        of the drag for a fine powder at dt D = 0.6; with ``acc`` alone its slip carried the
+        gravity the stops cancel, dt g against the interstitial gas velocity: README,
+        fluidization curve). A free parcel keeps ``acc``; a bounce changes the next prediction
+        by at most the parcel's acceleration, for one step."""
         out = acc
+        left = room
         zero = ti.cast(0.0, f32)
         for a in ti.static(range(3)):
             s = ti.cast(support[a], f32)
-            if acc[a] < zero:
-                s = ti.min(ti.max(s, zero), -acc[a])
+            if room[a] < zero:
+                s = ti.min(ti.max(s, zero), -room[a])
             else:
-                s = ti.max(ti.min(s, zero), -acc[a])
+                s = ti.max(ti.min(s, zero), -room[a])
             out[a] = acc[a] + s
-        return out
+            left[a] = room[a] + s
+        return out, left
 
     @ti.kernel
     def _push(self, n: ti.i32, dt: ti.f64):
@@ -244,7 +257,8 @@ class MPPIC:
                 # acc and this is the implicit (v + dt (D u_g + acc)) / (1 + dt D)
                 Dd = pc.drag_rate[p]
                 ap = pc.acc[p]
-                vt = v + dtf * acc + dtf * Dd * (ug - v - dtf * ap) / (1.0 + dtf * Dd)
+                acc_drag = ti.cast(Dd * (ug - v - dtf * ap) / (1.0 + dtf * Dd), f32)
+                vt = v + dtf * (acc + acc_drag)
                 es_c = ti.cast(ip.eps_s[own], f32)
                 vol_c = ip.s_vol[own]
                 us = ti.Vector([0.0, 0.0, 0.0], dt=f32)
@@ -308,7 +322,13 @@ class MPPIC:
                     vt = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                 x_new = x + ti.cast(vt, f64) * dt
                 xw, vw, left = self._move_with_walls(x, x_new, vt)
-                pc.acc[p] = self._predicted_acc(acc, (vw - vt) / dtf)
+                # the stops may cancel the push's whole acceleration; what is left of it
+                # goes on to the correction (scratch_v)
+                pc.acc[p], pc.scratch_v[p] = self._predicted_acc(acc, acc + acc_drag, (vw - vt) / dtf)
+                # for the end of the correction (_keep_realised_velocity): where the step began,
+                # and the axes a wall reflected the parcel on
+                pc.scratch_x[p] = x
+                pc.scratch_s[p] = self._reflected_bits(ti.cast(0.0, f32), vt, vw)
                 if left == 0 and (vw - vt).norm() > 0.0:
                     m_p = self._mass(p)
                     self.wall_impulse[None] += m_p * ti.cast(vw - vt, f64)
@@ -347,8 +367,8 @@ class MPPIC:
         (``DISPERSAL_RATE``, at most ``DISPERSAL_MAX``), which spreads a cluster smaller than
         the cell that the grid's correction cannot resolve, into a neighbour only where it
         has room (``_spread_where_room``). Each stop's reaction is owed to
-        the cell ahead (``StopReaction.owe``) and handed out by ``StopReaction.hand_out``; the solids mass of each
-        cell after the correction is summed for it."""
+        the cell ahead (``StopReaction.owe``) and handed out by ``StopReaction.hand_out``
+        after the close-pack projection and ``_keep_realised_velocity``."""
         pc = self.pc
         ip = self.ip
         ecorr = ti.cast(self.e_corr, f32)
@@ -430,9 +450,81 @@ class MPPIC:
                         pc.x[p] = xw
                         pc.v[p] = ti.cast(vw, f32)
                         pc.cell[p] = pc.cell_of(xw)
-                        pc.acc[p] = self._predicted_acc(pc.acc[p], (ti.cast(vw, f32) - v) * inv_dt)
+                        pc.acc[p], pc.scratch_v[p] = self._predicted_acc(pc.acc[p], pc.scratch_v[p],
+                                                                         (ti.cast(vw, f32) - v) * inv_dt)
+                        pc.scratch_s[p] = self._reflected_bits(pc.scratch_s[p], vn, vw)
+
+    @ti.func
+    def _reflected_bits(self, bits, v_before, v_after):
+        """``bits`` (an f32 holding a bit mask: a sort buffer keeps it) with bit a set where a
+        wall reflection changed component a of the velocity."""
+        b = ti.cast(bits, ti.i32)
+        for a in ti.static(range(3)):
+            if v_after[a] != v_before[a]:
+                b |= 1 << a
+        return ti.cast(b, f32)
+
+    @ti.kernel
+    def _keep_realised_velocity(self, n: ti.i32, dt: ti.f64):
+        """At the end of the correction (after the close-pack projection), a parcel keeps no
+        more velocity than it realised in the step: on each axis no wall reflected it on, its
+        velocity is cut to its displacement since the push began over dt where that is
+        smaller and of the same sign, and to zero where it is of the other sign or none. A
+        free parcel, and one the correction stopped or bounced, moved with its velocity and
+        keeps it; what the relief, the dispersal and the projection do moves positions
+        without velocity, and against the parcel's motion that is a stop, of which it keeps
+        the speed it was not let move at: a packed bed's held parcels kept up to -7.5 mm/s
+        (a fine powder's, whose drag is predicted with it: twice its true slip). Each cut is
+        a stop: its reaction is owed to the cell ahead and the next drag's prediction takes
+        the support. A parcel a wall reflected in the step counts as stopped that way in its
+        cell (``StopReaction.stopped``: its cell's solids are blocked by as much for the stops'
+        reaction, which passes on to the wall), as a parcel the correction stopped does:
+        otherwise a packed bed's layer at the distributor, which the walls rather than the
+        correction stop, took a share of the weight above it as velocity each step. Then the
+        solids mass of each cell, where the parcels end (one thread where the deposits are:
+        these sums feed the reaction's hand-out, and a run repeats there)."""
+        pc = self.pc
+        ip = self.ip
+        g = self.g
+        inv_dt = 1.0 / dt
+        zero = ti.cast(0.0, f32)
+        ti.loop_config(serialize=self.ip.serial_scatter)
+        for p in range(n):
             if pc.cell[p] >= 0:
-                self.reaction.add_mass(ip.own_cell(pc.x[p]), self._mass(p))
+                own = ip.own_cell(pc.x[p])
+                m_p = self._mass(p)
+                v = pc.v[p]
+                vn = v
+                moved = pc.x[p] - pc.scratch_x[p]
+                bits = ti.cast(pc.scratch_s[p], ti.i32)
+                for a in ti.static(range(3)):
+                    if ti.static(g.periodic[a]):
+                        L = g.h[a] * g.shape[a]
+                        moved[a] -= L * ti.round(moved[a] / L)
+                    if (bits >> a) & 1 == 0:
+                        r = ti.cast(moved[a] * inv_dt, f32)
+                        if r * v[a] <= zero:
+                            vn[a] = zero
+                        elif ti.abs(v[a]) > 1.0001 * ti.abs(r):
+                            vn[a] = r
+                    elif v[a] != zero:
+                        # reflected: it was moving the other way
+                        if v[a] > zero:
+                            self.reaction.stopped[1][own][a] += m_p
+                        else:
+                            self.reaction.stopped[0][own][a] += m_p
+                if (vn - v).norm() > 0.0:
+                    for a in ti.static(range(3)):
+                        if vn[a] != v[a]:
+                            j = m_p * ti.cast(vn[a] - v[a], f64)
+                            if v[a] > 0.0:
+                                self.reaction.owe(own, a, 0, j, m_p)
+                            else:
+                                self.reaction.owe(own, a, 1, j, m_p)
+                    pc.v[p] = vn
+                    pc.acc[p], pc.scratch_v[p] = self._predicted_acc(pc.acc[p], pc.scratch_v[p],
+                                                                     (vn - v) * ti.cast(inv_dt, f32))
+                self.reaction.add_mass(own, m_p)
 
     @ti.func
     def _spread_where_room(self, x, dx, spread, own):
@@ -499,9 +591,11 @@ class MPPIC:
         with phase(self.phase_timer, "packing_correct"):
             self.reaction.reset()
             self._correct(self.pc.n, dt)
-            self.reaction.hand_out(self.pc)
         with phase(self.phase_timer, "packing_project"):
             self.projection.project()
+            self._keep_realised_velocity(self.pc.n, dt)
+        with phase(self.phase_timer, "packing_correct"):
+            self.reaction.hand_out(self.pc, dt)
 
     @ti.kernel
     def prime_drag(self, n: ti.i32):

@@ -138,21 +138,28 @@ class StopReaction:
         return I
 
     @ti.kernel
-    def _apply(self, pc: ti.template(), n: ti.i32):
+    def _apply(self, pc: ti.template(), n: ti.i32, inv_dt: ti.f32):
         """Each parcel takes its cell's share, ``taken / cell mass``: the cell's solids gain
-        exactly ``taken``."""
+        exactly ``taken``. The next drag's prediction ``v + dt a_pred`` (``MPPIC._push``)
+        stays as it was: the share is a velocity the parcel was given, not one it has moved
+        at, and where the parcel rests on others most of it goes again at the next stop (a
+        fine powder's packed bed, whose looser bottom layer at the distributor takes a share
+        of the weight above it each step, was given that as slip: 1.10 of Ergun with it in
+        the prediction, 1.07 without, mean of three beds); where the parcel does move with
+        it, its drag sees it from the next step on."""
         ip = self.ip
         for p in range(n):
             if pc.cell[p] >= 0:
                 c = ip.own_cell(pc.x[p])
                 T = self.taken[c]
                 if T.norm() > 0.0 and self.cell_mass[c] > 0.0:
-                    dv = T / self.cell_mass[c]
-                    pc.v[p] += ti.cast(dv, ti.f32)
+                    dv = ti.cast(T / self.cell_mass[c], ti.f32)
+                    pc.v[p] += dv
+                    pc.acc[p] -= dv * inv_dt
 
-    def hand_out(self, parcels):
+    def hand_out(self, parcels, dt: float):
         """Pass what was owed along the grid lines, then give each parcel its cell's share."""
         for a in range(3):
             for k in range(2):
                 self._pass_along(a, k)
-        self._apply(parcels, parcels.n)
+        self._apply(parcels, parcels.n, 1.0 / dt)
