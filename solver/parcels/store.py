@@ -44,10 +44,10 @@ class ParcelStore:
         self._tmp_v64 = ti.Vector.field(3, f64, shape=cap)
         self._tmp_v32 = ti.Vector.field(3, f32, shape=cap)
         self._tmp_s32 = ti.field(f32, shape=cap)
-        # the sort's vector buffers hold nothing between sorts: a step's kernels may hand a
-        # per-parcel value on to the next kernel of the same step through them (MP-PIC: the
-        # drag-inclusive acceleration from the push to the correction, the positions before
-        # the close-pack projection), never across a step (a sort may come between)
+        # the sort's buffers hold nothing between sorts: a step's kernels may hand a value
+        # per parcel on to a later kernel of the same step through them (MP-PIC: from the
+        # push to the end of the correction, where the step began, the acceleration left to
+        # cancel, the axes a wall reflected on), never across steps (a sort may come between)
         self.scratch_x = self._tmp_v64
         self.scratch_v = self._tmp_v32
         self.scratch_s = self._tmp_s32
@@ -209,32 +209,13 @@ class ParcelStore:
                 self._perm[slot] = p
 
     @ti.kernel
-    def _gather_v64(self, src: ti.template(), m: ti.i32):
+    def _gather(self, src: ti.template(), tmp: ti.template(), m: ti.i32):
+        """``src[k] = src[perm[k]]`` for the first m slots, through ``tmp``, the sort buffer of
+        src's type."""
         for k in range(m):
-            self._tmp_v64[k] = src[self._perm[k]]
+            tmp[k] = src[self._perm[k]]
         for k in range(m):
-            src[k] = self._tmp_v64[k]
-
-    @ti.kernel
-    def _gather_v32(self, src: ti.template(), m: ti.i32):
-        for k in range(m):
-            self._tmp_v32[k] = src[self._perm[k]]
-        for k in range(m):
-            src[k] = self._tmp_v32[k]
-
-    @ti.kernel
-    def _gather_s32(self, src: ti.template(), m: ti.i32):
-        for k in range(m):
-            self._tmp_s32[k] = src[self._perm[k]]
-        for k in range(m):
-            src[k] = self._tmp_s32[k]
-
-    @ti.kernel
-    def _gather_s64(self, src: ti.template(), m: ti.i32):
-        for k in range(m):
-            self._tmp_s64[k] = src[self._perm[k]]
-        for k in range(m):
-            src[k] = self._tmp_s64[k]
+            src[k] = tmp[k]
 
     def compact_and_sort(self):
         """Drop removed parcels and order the rest by cell (counting sort)."""
@@ -244,12 +225,12 @@ class ParcelStore:
         self._count_cells(n)
         m = int(self._prefix_sum())
         self._scatter(n)
-        self._gather_v64(self.x, m)
-        self._gather_v32(self.v, m)
-        self._gather_v32(self.acc, m)
+        self._gather(self.x, self._tmp_v64, m)
+        self._gather(self.v, self._tmp_v32, m)
+        self._gather(self.acc, self._tmp_v32, m)
         for fld in (self.d, self.w, self.drag_rate, *self.scalars.values()):
-            self._gather_s32(fld, m)
-        (self._gather_s64 if self.density_f64 else self._gather_s32)(self.rho, m)
+            self._gather(fld, self._tmp_s32, m)
+        self._gather(self.rho, self._tmp_s64 if self.density_f64 else self._tmp_s32, m)
         self.n = m
         self._update_cells(m)
 
