@@ -1,6 +1,6 @@
 """Close-pack projection of the parcels' positions (MP-PIC, implicit stress).
 
-The packing correction (``solver.solids.packing``, ``MPPIC._correct``) works from the grid:
+The packing correction (``solver.solids.packing``, ``PackingCorrection._correct``) works from the grid:
 its velocity is linear across a cell and its solution is linearised, so the parcels it moves
 do not always realise the fraction it solved for. A cell that the corrected parcels still
 overpack (trilinear deposit, as every kernel and diagnostic reads it) most often sits among

@@ -1,6 +1,6 @@
 """The reaction of the packing correction's stops (MP-PIC, implicit stress).
 
-When the packing correction (``MPPIC._correct``) stops a parcel, the contact that stopped it
+When the packing correction (``PackingCorrection._correct``) stops a parcel, the contact that stopped it
 is an internal force: the momentum the parcel lost goes to the solids it ran into, not to
 the gas. Per axis and direction of the stopped motion:
 
@@ -59,6 +59,18 @@ class StopReaction:
         else:
             self.wall_impulse[None][a] += j
             self.stress_impulse[None][a] -= j
+
+    @ti.func
+    def owe_stops(self, own, v, vn, m_p):
+        """A parcel of mass m_p in cell ``own`` whose velocity a stop changed from v to vn: on
+        each axis it changed, the change is owed (``owe``) in the direction v was moving."""
+        for a in ti.static(range(3)):
+            if vn[a] != v[a]:
+                j = m_p * ti.cast(vn[a] - v[a], f64)
+                if v[a] > 0.0:
+                    self.owe(own, a, 0, j, m_p)
+                else:
+                    self.owe(own, a, 1, j, m_p)
 
     @ti.func
     def add_mass(self, c, m_p):
