@@ -178,6 +178,20 @@ class MPPIC(PackingCorrection):
         return x, v, left
 
     @ti.func
+    def _land(self, p, x, v, left):
+        """Parcel p after a move: removed and counted if it ``left`` through an outlet, else
+        at x with velocity v in its new cell."""
+        pc = self.pc
+        if left == 1:
+            pc.cell[p] = -1
+            self.removed_mass[None] += self._mass(p)
+            self.removed_count[None] += 1
+        else:
+            pc.x[p] = x
+            pc.v[p] = ti.cast(v, f32)
+            pc.cell[p] = pc.cell_of(x)
+
+    @ti.func
     def _predicted_acc(self, acc, room, support):
         """The acceleration a parcel's next drag is predicted with (``v + dt a_pred``, in the
         deposit and the push), and what is left of ``room``: ``acc`` (the push's non-drag
@@ -323,14 +337,8 @@ class MPPIC(PackingCorrection):
                 if left == 0 and (vw - vt).norm() > 0.0:
                     m_p = self._mass(p)
                     self.wall_impulse[None] += m_p * ti.cast(vw - vt, f64)
-                if left == 1:
-                    pc.cell[p] = -1
-                    self.removed_mass[None] += self._mass(p)
-                    self.removed_count[None] += 1
-                else:
-                    pc.x[p] = xw
-                    pc.v[p] = ti.cast(vw, f32)
-                    pc.cell[p] = pc.cell_of(xw)
+                self._land(p, xw, vw, left)
+                if left == 0:
                     sp = ti.cast(vw.norm(), f64)
                     ti.atomic_max(self.max_speed[None], sp)
                     ti.atomic_max(self.max_travel[None], sp * dt / hmin)

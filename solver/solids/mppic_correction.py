@@ -109,14 +109,8 @@ class PackingCorrection:
                         self.reaction.owe_stops(own, v, vn, m_p)
                         if (vw - vn).norm() > 0.0:
                             self.wall_impulse[None] += m_p * ti.cast(vw - vn, f64)
-                    if left == 1:
-                        pc.cell[p] = -1
-                        self.removed_mass[None] += self._mass(p)
-                        self.removed_count[None] += 1
-                    else:
-                        pc.x[p] = xw
-                        pc.v[p] = ti.cast(vw, f32)
-                        pc.cell[p] = pc.cell_of(xw)
+                    self._land(p, xw, vw, left)
+                    if left == 0:
                         pc.acc[p], pc.scratch_v[p] = self._predicted_acc(pc.acc[p], pc.scratch_v[p],
                                                                          (ti.cast(vw, f32) - v) * inv_dt)
                         pc.scratch_s[p] = self._reflected_bits(pc.scratch_s[p], vn, vw)
