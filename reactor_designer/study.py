@@ -9,6 +9,7 @@ plant: fcc_regenerator_industrial     # a plant name or a path (relative to the 
 end_time: 30 s                        # optional: each case's end time (default the plant's)
 replicates: 1                         # seeds per case (run --replicates)
 set: {numerics.n_parcels: 5000}       # overrides common to every case
+init_from: ../../runs/settled         # optional: every case starts from this run's final state
 vary:                                 # a full grid over these dotted paths (values with units)
   gas_inlets.air_grid.superficial_velocity: [0.6 m/s, 0.8 m/s]
   size:                               # a linked set: a label, each value a mapping of paths
@@ -25,6 +26,11 @@ Grid cases are named ``case_000``, ``case_001``, ... in the order of the grid (t
 path varying fastest); listed cases follow under their names. Each case runs
 ``reactor_designer.run`` into ``DIR/<case>/`` on one worker with ``threads = cores //
 workers`` (its share of the machine; on Dask, of its worker's machine).
+
+``init_from`` (``run --init-from`` for every case): a run folder holding a checkpoint,
+relative to the study file; each case starts from that run's final state (parcels, gas,
+species, temperatures, time reset to 0) with its own overrides applied to the inlets, walls
+and numerics, so a study of operating points need not settle the bed again per case.
 
 Resumable: a case whose ``summary.json`` is complete is skipped; one with a checkpoint is
 resumed; one that failed is tried again. A case with bad input is recorded as ``invalid``
@@ -72,6 +78,7 @@ class Study(Base):
     end_time: Optional[PosTime] = None
     replicates: PositiveInt = 1
     seed: Optional[NonNegInt] = None
+    init_from: Optional[str] = None
     set: dict[str, Any] = Field(default_factory=dict)
     vary: dict[str, list[Any]] = Field(default_factory=dict)
     cases: list[ListedCase] = Field(default_factory=list)
@@ -92,6 +99,14 @@ class Study(Base):
 def override_text(v) -> str:
     """A study value as the text of an override (mappings and lists as JSON)."""
     return v if isinstance(v, str) else json.dumps(v) if isinstance(v, (dict, list)) else str(v)
+
+
+def init_from_dir(study: Study, study_path) -> Optional[Path]:
+    """The study's ``init_from`` run folder, resolved against the study file's folder."""
+    if study.init_from is None:
+        return None
+    p = Path(study.init_from).expanduser()
+    return (p if p.is_absolute() else Path(study_path).resolve().parent / p).resolve()
 
 
 def load_study(path) -> tuple[Study, Path]:
@@ -256,7 +271,8 @@ def run_case(job: dict) -> dict:
         try:
             run_plant(None if resume else job["plant"], out, None if resume else job["end_time_s"],
                       overrides=None if resume else job["overrides"], seed=None if resume else job.get("seed"),
-                      replicates=job["replicates"], threads=threads, resume=resume, progress=False,
+                      init_from=None if resume else job.get("init_from"), replicates=job["replicates"],
+                      threads=threads, resume=resume, progress=False,
                       pictures=job.get("pictures", True), warn=lambda m: None)
         except RunError as exc:
             return {"name": name, "status": "invalid", "error": str(exc).replace("\n", "; "), "wall_s": time.time() - t0}
@@ -356,6 +372,13 @@ def run_study(study_path, out_dir, workers: int | None = None, scheduler: str | 
     from .study_table import case_facts, write_tables
     warn = warn or (lambda m: print(m, file=sys.stderr, flush=True))
     study, plant_path = load_study(study_path)
+    src = init_from_dir(study, study_path)
+    if src is not None:             # checked when the batch starts: a shipped study may name a run not yet made
+        from .checkpoint import has_checkpoint
+        if not has_checkpoint(src):
+            raise StudyError(f"{study_path}: init_from: {study.init_from!r} ({src}) holds no checkpoint: give the "
+                             f"folder of a finished or interrupted run (e.g. `reactor-designer run {study.plant} "
+                             f"--out {src}`)")
     cases = study_cases(study)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -371,6 +394,7 @@ def run_study(study_path, out_dir, workers: int | None = None, scheduler: str | 
     out.mkdir(parents=True, exist_ok=True)
     from .export import write_json_atomic
     write_json_atomic({"name": study.name, "study_file": str(Path(study_path).resolve()), "plant_file": str(plant_path),
+                       "init_from": str(src) if src is not None else None,
                        "cases": [{"name": c.name, "overrides": c.overrides, "inputs": c.inputs} for c in cases]},
                       prev)
     status_path = out / STATUS_NAME
@@ -393,6 +417,7 @@ def run_study(study_path, out_dir, workers: int | None = None, scheduler: str | 
         futures = [submit(run_case, {"name": c.name, "dir": str(out / c.name), "plant": str(plant_path),
                                      "overrides": c.overrides, "end_time_s": end_time_s, "seed": study.seed,
                                      "replicates": study.replicates, "threads": threads,
+                                     "init_from": str(src) if src is not None else None,
                                      "pictures": study.pictures,
                                      "parent_pid": os.getpid() if scheduler is None else None}) for c in todo]
         bar.update(done, len(futures), failed, walls, workers)

@@ -109,7 +109,8 @@ def test_a_bad_study_file_exits_1_naming_the_key(tmp_path):
     assert p.returncode == 1 and "vary" in p.stderr and not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("name", ["fcc_regenerator_scaleup", "gasifier_sbr_temperature"])
+@pytest.mark.parametrize("name", ["fcc_regenerator_scaleup", "gasifier_sbr_temperature",
+                                  "gasifier_sbr_temperature_settled"])
 def test_shipped_studies_load_and_every_case_validates(name):
     """The shipped study files load, each case's plant validates, and `list` shows no study."""
     from reactor_designer.study import load_study, study_cases
@@ -120,3 +121,35 @@ def test_shipped_studies_load_and_every_case_validates(name):
     for c in cases:
         load_plant(plant, c.overrides)
     assert name not in {r["name"] for r in list_plants()}
+
+
+def test_study_cases_start_from_the_settled_run_named_by_init_from(tmp_path):
+    """`init_from` starts every case from another run's final state: each case's first
+    row holds the source run's final parcels (their positions, no parcel made or lost) at time 0,
+    its run.json names the source; a study naming a folder without a checkpoint exits 1
+    naming init_from and writes nothing."""
+    import h5py
+    base = tmp_path / "base"
+    p = cli("run", "demo", "--out", base, *[a for k, v in TINY.items() for a in ("--set", f"{k}={v}")],
+            "--end-time", "0.1", "--threads", "1", "--quiet", "--no-pictures")
+    assert p.returncode == 0, p.stderr[-3000:]
+    sf = study_file(tmp_path / "s.yaml", {"gas_inlets.air_grid.superficial_velocity": ["0.35 m/s"]})
+    sf.write_text(sf.read_text().replace("end_time: 0.1 s", "end_time: 0.05 s\ninit_from: base"))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(sf.read_text().replace("init_from: base", "init_from: nowhere"))
+    q = cli("study", bad, "--out", tmp_path / "nothing", "--workers", "1", "--quiet")
+    assert q.returncode == 1 and "init_from" in q.stderr and "nowhere" in q.stderr, q.stderr[-2000:]
+    assert not (tmp_path / "nothing").exists()
+    p = cli("study", sf, "--out", tmp_path / "batch", "--workers", "1", "--quiet")
+    assert p.returncode == 0, p.stderr[-3000:]
+    case = tmp_path / "batch" / "case_000"
+    meta = json.loads((case / "run.json").read_text())
+    assert meta["config"]["init_from"] == str(base.resolve())
+    with h5py.File(case / "results.h5", "r") as a, h5py.File(base / "checkpoints" / "checkpoint.h5", "r") as ck, \
+            h5py.File(base / "results.h5", "r") as b:
+        assert a["series/time_s"][0] == 0.0
+        assert int(a["parcels/n_total"][0]) == len(ck["parcels/x"])
+        stride = int(a["parcels/stride"][0])     # the first snapshot: the source's final parcels
+        assert np.array_equal(a["parcels/x"][: a["parcels/offset"][1]], ck["parcels/x"][::stride].astype(np.float32))
+        assert b["series/time_s"][-1] == pytest.approx(0.1)
+        assert a["series/solids_inventory_kg"][0] == pytest.approx(b["series/solids_inventory_kg"][-1], rel=1e-6)
