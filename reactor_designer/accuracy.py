@@ -13,7 +13,8 @@ each rung changing one accuracy knob from the reference:
 
 Every rung keeps the reference's parcel capacity, so that the parcel and time-step rungs reuse
 its compiled kernels (a kernel is compiled for a field size). The reference is the plant as
-given (the finest rung), or a **stored reference** (``--reference FILE``, written by
+given (the finest rung), or a **stored reference** (``--reference FILE``, or ``--reference
+shipped`` for the one shipped in ``plants/references/<plant>.json``; written by
 ``--store-reference``: a long fine run's headline numbers, axial profile and their
 uncertainties, with the command that made it), so that a ladder need not afford it.
 
@@ -294,6 +295,8 @@ def run_ladder(plant_arg, out_dir, *, budget_s: float = 3600.0, tolerance: dict 
     end = float(end_time_s) if end_time_s is not None else float(plant.numerics.end_time)
     if not (end > 0 and math.isfinite(end)):
         raise AccuracyError(f"--end-time: {end_time_s!r} must be a positive number of seconds")
+    if reference_file is not None:
+        reference_file = rep.resolve_reference(reference_file, plant.name)
     stored = rep.read_reference(reference_file) if reference_file is not None else None
     if stored is not None and stored.get("plant") != plant.name:
         raise AccuracyError(f"--reference: {str(reference_file)!r} is a reference of {stored.get('plant')!r}, "

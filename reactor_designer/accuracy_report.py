@@ -131,6 +131,26 @@ def write_reference(run_dir, path, command: str) -> Path:
     return write_json_atomic(q, path)
 
 
+def shipped_references() -> dict:
+    """{plant name: file} of the stored references shipped in ``plants/references/``."""
+    from .templates import PLANTS_DIR
+    d = PLANTS_DIR / "references"
+    return {f.stem: f for f in sorted(d.glob("*.json"))} if d.is_dir() else {}
+
+
+def resolve_reference(path, plant_name: str) -> Path:
+    """``--reference``: a stored reference file, or ``shipped`` for the one the project ships
+    for the plant (``plants/references/<plant>.json``)."""
+    from .accuracy import AccuracyError
+    if str(path) != "shipped":
+        return Path(path)
+    have = shipped_references()
+    if plant_name not in have:
+        raise AccuracyError(f"--reference shipped: no stored reference is shipped for {plant_name!r} (shipped: "
+                            f"{', '.join(have) or 'none'}); give a file written by --store-reference")
+    return have[plant_name]
+
+
 def read_reference(path) -> dict:
     from .accuracy import AccuracyError
     p = Path(path)

@@ -232,3 +232,32 @@ def test_estimate_of_a_study_forecasts_each_case_and_the_batch(tmp_path):
     assert e["disk_bytes"] == sum(c["disk_bytes"] for c in e["cases"]) > 0
     r = CliRunner().invoke(app, ["estimate", "--study", str(tmp_path / "nope.yaml")])
     assert r.exit_code == 1 and "nope.yaml" in r.output and "Traceback" not in r.output
+
+
+def test_shipped_reference_of_the_pseudo2d_bed_holds_its_weight_and_its_mass():
+    """The stored reference shipped for ``bubbling_bed_pseudo2d`` (a long run of its real
+    particles with collisions resolved, CGHS at W = 1) is what ``--reference shipped``
+    resolves, records the command that regenerates it, holds the bed's buoyant weight per
+    area within its own 95 % uncertainty and the side walls' friction share (3 % of the
+    weight at mu 0.1, ``test_pseudo2d_bed_vertical_forces_balance_under_cghs``), and its
+    time-averaged axial profile integrates to the 9240 seeds' mass (every particle is in the
+    box) within 1 %; a plant without a shipped reference is refused by name."""
+    from reactor_designer.accuracy import AccuracyError
+    from reactor_designer.accuracy_report import read_reference, resolve_reference, shipped_references
+    path = resolve_reference("shipped", "bubbling_bed_pseudo2d")
+    assert path == shipped_references()["bubbling_bed_pseudo2d"]
+    ref = read_reference(path)
+    assert ref["plant"] == "bubbling_bed_pseudo2d" and ref["command"].startswith("reactor-designer accuracy")
+    assert ref["solids_model"] == "cghs" and ref["simulated_time_s"] >= 3.0
+    d, rho_p, rho_g, g, area = 1.2e-3, 1000.0, 1.2, 9.80665, 0.044 * 0.010
+    mass = 9240 * math.pi / 6 * d ** 3 * rho_p
+    weight = mass * g * (1 - rho_g / rho_p) / area
+    dp, half = ref["scalars"]["pressure_drop_Pa"]
+    assert abs(dp / weight - 1) <= half / weight + 0.03
+    z = np.asarray(ref["profile"]["z_m"])
+    eps = np.asarray(ref["profile"]["solids_fraction"])
+    dz = np.diff(z).mean()
+    assert np.allclose(np.diff(z), dz)
+    assert float(np.sum(eps) * dz * area * rho_p) == pytest.approx(mass, rel=0.01)
+    with pytest.raises(AccuracyError, match="no stored reference is shipped for 'demo'"):
+        resolve_reference("shipped", "demo")

@@ -51,7 +51,8 @@ def register(app):
                                                     help="Coarsening factors of a knob (default parcels=2,4,8 "
                                                          "dt=2,4 cells=1.5,2). Repeatable."),
         end_time: Optional[float] = typer.Option(None, "--end-time", help="Each rung's end time in s (default: the plant's)."),
-        reference: Optional[Path] = typer.Option(None, "--reference", help="A stored reference (JSON) instead of running one."),
+        reference: Optional[Path] = typer.Option(None, "--reference", help="A stored reference (JSON) instead of running one; "
+                                                          "'shipped': the one plants/references/ holds for the plant."),
         store_reference: Optional[Path] = typer.Option(None, "--store-reference",
                                                        help="Write the reference run as a stored reference file."),
         set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP, metavar="KEY=VALUE"),
