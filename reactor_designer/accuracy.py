@@ -9,7 +9,7 @@ each rung changing one accuracy knob from the reference:
   reference's steps sit at its limit: each rung's mean step is in the table);
 * ``cells``: the cell size times 1.5, 2 (``cells`` divided, or ``cell_size`` multiplied);
 * ``solids_model``: every other solids model of this version (``solver.solids.MODELS``): DEM
-  only where the parcels are real particles (weight 1) and no solids flow through the vessel.
+  only where the parcels are real particles (weight 1).
 
 Every rung keeps the reference's parcel capacity, so that the parcel and time-step rungs reuse
 its compiled kernels (a kernel is compiled for a field size). The reference is the plant as
@@ -156,8 +156,6 @@ def plan_rungs(plant_arg, overrides: dict | None = None, knobs=KNOBS, factors: d
                 elif m == "dem" and not (facts["weight"] is not None and abs(facts["weight"] - 1.0) < 1e-6):
                     skipped.append((r, f"DEM runs real particles: the reference's parcels hold "
                                        f"{facts['weight']:.4g} particles each (set numerics.parcel_weight=1)"))
-                elif m == "dem" and facts["solids_flow"]:
-                    skipped.append((r, "DEM takes no solids inlets or outlets"))
                 else:
                     rungs.append(r)
             continue

@@ -87,9 +87,11 @@ def study_rows(study, cases, out: Path, status: dict, facts: dict) -> list[dict]
             v = _lookup(summary, q) if summary is not None else None
             row[q] = _number(v)
             unc = (summary or {}).get("uncertainty") or {}
-            row[f"{q}_uncertainty"] = _number(unc.get(q))
+            # nested outputs (product_gas_dry_n2_free_mole_fractions.H2) have nested half-widths
+            row[f"{q}_uncertainty"] = _number(unc.get(q) if q in unc else _lookup(unc, q))
             if study.replicates > 1:
-                row[f"{q}_uncertainty_seeds"] = _number((unc.get("replicates") or {}).get(q))
+                rep = unc.get("replicates") or {}
+                row[f"{q}_uncertainty_seeds"] = _number(rep.get(q) if q in rep else _lookup(rep, q))
         row["wall_time_s"] = _number((summary or {}).get("wall_time_s"))
         if facts[c.name]["groups"] is not None:
             sims[c.name] = facts[c.name]["groups"]

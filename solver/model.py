@@ -85,6 +85,20 @@ def parcel_capacity(scene: Scene, seed) -> int:
     return capacity
 
 
+def dem_weight(scene: Scene, seed) -> float:
+    """The weight W DEM's contact law scales for (physics.md 2b): ``numerics.parcel_weight``
+    when the parcels are given by it, else the seeded parcels' mass-weighted mean weight
+    (``n_parcels``: the real particles a parcel stands for), at least 1."""
+    num = scene.numerics
+    if num.n_parcels is None and num.parcel_weight:
+        return float(num.parcel_weight)
+    if seed is None or not len(seed["w"]):
+        return 1.0
+    w = np.maximum(np.asarray(seed["w"], float), 1.0)
+    m = w * np.asarray(seed["rho"], float) * np.asarray(seed["d"], float) ** 3
+    return float((w * m).sum() / m.sum())
+
+
 class Model:
     """Gas + parcels + solids model + effects for one Scene (Taichi must be initialised)."""
 
@@ -114,11 +128,12 @@ class Model:
         self.interphase = Interphase(self.gas, self.parcels,
                                      mean_velocity_field=scene.physics.mppic.stress_treatment == "snider")
         if scene.physics.solids_model == "dem":
-            if scene.solids_inlets or scene.solids_outlets:
-                raise SceneError("physics.solids_model: dem with solids inlets or outlets is not in this version "
-                                 "(mppic runs them)")
+            from .parcels.solids_flow import parcel_mass_kg
             from .solids.dem import DEM
-            self.solids = DEM(scene, self.gas, self.parcels, self.interphase)
+            inlet_kg = max([parcel_mass_kg(scene, scene.material(s.material), self.initial_parcel_mass_kg)
+                            for s in scene.solids_inlets], default=0.0)
+            self.solids = DEM(scene, self.gas, self.parcels, self.interphase, W=dem_weight(scene, self._seed),
+                              inlet_parcel_mass_kg=inlet_kg)
         elif scene.physics.solids_model == "cghs":
             from .solids.cghs import CGHS
             self.solids = CGHS(scene, self.gas, self.parcels, self.interphase)

@@ -81,6 +81,10 @@ physics:
   drag: {model: gao2018}                # Geldart A on coarse cells: filtered drag
   effects: [species, heat_transfer, coke_combustion]   # coke_combustion burns coke and CO (the afterburn)
   cghs: {scaling: M5, e_floor: 0.05}    # or set e_cgp directly (NETL used 0.14 at W = 1000)
+  # for --set physics.solids_model=dem (assumed, representative): linear springs for the coarse
+  # parcels (about 2.7 kg, spheres of 0.19 m at 5000 parcels), stiff enough that a parcel's
+  # overlap under the dense bed's weight (~2e4 Pa on its cross-section) stays below 1 % of its size
+  dem: {contact: linear, k_n: 3.0e5 N/m, e: 0.9, mu: 0.3, steps_per_collision: 20}
   mppic: {P_s: 1 Pa, b: 3, eps_cp: 0.6, eps_reg: 1.0e-8, e_correction: 0.85, e_wall: 0.9}
   gravity: 9.80665 m/s^2
   kinetics:                             # every constant here so users can change it (physics.md 7; verify)

@@ -15,11 +15,12 @@ def _finite(x):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("model", ["mppic", "cghs"])
+@pytest.mark.parametrize("model", ["mppic", "cghs", "dem"])
 def test_regenerator_60_s_closes_element_balances_within_half_percent_and_energy_within_1_percent(tmp_path, model):
     """60 simulated seconds of fcc_regenerator_industrial at its default (2-core) resolution,
-    under MP-PIC and under CGHS with only ``physics.solids_model`` changed (CGPs of W = 1.9e10,
-    19 cm spheres in 40 cm cells; M5 floors e_cgp at 0.05, with a warning): no NaN anywhere
+    under MP-PIC, CGHS and DEM with only ``physics.solids_model`` changed (CGPs of W = 1.9e10,
+    19 cm spheres in 40 cm cells; under CGHS M5 floors e_cgp at 0.05, with a warning; under
+    DEM the template's linear springs, the feed's parcels admitted as they come): no NaN anywhere
     in the summary, C, H, O and N balances closed within 0.5 % and the energy balance within
     1 % over the averaging window, the coke burning (CO2 in the flue gas, carbon on the
     catalyst leaving below the spent catalyst's)."""

@@ -208,3 +208,40 @@ def test_mass_flow_withdrawal_owes_its_rate_while_its_port_is_uncovered():
     dt = 1e-3
     m.step(dt)
     assert flow.withdrawn_kg == pytest.approx(owed + 0.5 * dt, abs=m_parcel)
+
+
+def test_dem_particles_fed_and_withdrawn_keep_the_ledger_unique_ids_and_their_volume():
+    """Under DEM the same solids flow runs (issue 11: one plant under every solids model):
+    the side feed at 2.5 kg/s for 6 s (769 parcels onto the 512-parcel bed, more ids than the
+    store's 1200 over the run) with level control at the bottom. The solids ledger closes
+    (initial + in - out = inventory), the inventory is held within 5 %, every particle
+    present has its own id (given afresh once, when the range was spent), and each contact
+    sphere has its parcel's volume (diameter w^(1/3) d, so a parcel's contact mass is its
+    mass)."""
+    from dataclasses import replace
+
+    from solver.scene import DEMParams
+    draw = SolidsOutlet("drain", PatchLocation(2, -1, (LX / 2, LY / 2, 0.0), "all"), mode="level_control")
+    sc = flow_scene(0.02, 300e-6, solids_inlets=(side_feed(2.5, ((0.0, 2.5), (6.0, 0.0)), "steps"),),
+                    solids_outlets=(draw,), end_time_s=6.5)
+    sc = replace(sc, physics=replace(sc.physics, solids_model="dem",
+                                     dem=DEMParams(k_n_N_m=1.0e4, e=0.8, mu=0.3, steps_per_collision=20.0)))
+    m = Model(sc)
+    m.initialize()
+    inv0 = m.parcels.mass_kg()
+    worst = [0.0]
+
+    def watch(mm, r):
+        worst[0] = max(worst[0], abs(mm.parcels.mass_kg() - inv0) / inv0)
+    run(m, 6.5, on_step=watch)
+    n = m.parcels.n
+    eng = m.solids.engine
+    assert m.solids_in_kg > 14.5 and eng.id_renumbers >= 1
+    assert inv0 + m.solids_in_kg - m.solids_out_kg == pytest.approx(m.parcels.mass_kg(), rel=1e-6)
+    assert worst[0] < 0.05
+    ids = eng.pid.to_numpy()[:n]
+    assert ids.min() >= 0 and len(np.unique(ids)) == n
+    p = m.parcels.to_numpy()
+    assert np.allclose(eng.r.to_numpy()[:n], 0.5 * np.cbrt(np.maximum(p["w"], 1.0)) * p["d"], rtol=1e-6)
+    assert int(eng.nonfinite[None]) == 0
+    _restart_taichi()

@@ -153,3 +153,23 @@ def test_study_cases_start_from_the_settled_run_named_by_init_from(tmp_path):
         assert np.array_equal(a["parcels/x"][: a["parcels/offset"][1]], ck["parcels/x"][::stride].astype(np.float32))
         assert b["series/time_s"][-1] == pytest.approx(0.1)
         assert a["series/solids_inventory_kg"][0] == pytest.approx(b["series/solids_inventory_kg"][-1], rel=1e-6)
+
+
+def test_study_table_gives_nested_outputs_their_own_half_widths(tmp_path):
+    """A dotted output (``product_gas_dry_n2_free_mole_fractions.H2``) takes its value and its
+    batch-means half-width from the summary's nested mappings, as a flat one does."""
+    from reactor_designer.study import load_study, study_cases
+    from reactor_designer.study_table import study_rows
+    sf = tmp_path / "s.yaml"
+    sf.write_text("name: s\nplant: gasifier_rapagna60\ncases:\n  - {name: a, set: {numerics.seed: 1}}\n"
+                  "outputs: [pressure_drop_Pa, product_gas_dry_n2_free_mole_fractions.H2]\n")
+    study, _ = load_study(sf)
+    (tmp_path / "out" / "a").mkdir(parents=True)
+    (tmp_path / "out" / "a" / "summary.json").write_text(json.dumps({
+        "pressure_drop_Pa": 1622.0, "product_gas_dry_n2_free_mole_fractions": {"H2": 0.4525, "CO": 0.3152},
+        "uncertainty": {"pressure_drop_Pa": 25.0, "product_gas_dry_n2_free_mole_fractions": {"H2": 0.0020}}}))
+    row, = study_rows(study, study_cases(study), tmp_path / "out", {"a": {"status": "done"}},
+                      {"a": {"si": {"numerics.seed": 1.0}, "groups": None}})
+    assert row["pressure_drop_Pa_uncertainty"] == 25.0
+    assert row["product_gas_dry_n2_free_mole_fractions.H2"] == 0.4525
+    assert row["product_gas_dry_n2_free_mole_fractions.H2_uncertainty"] == 0.0020

@@ -139,19 +139,6 @@ class CGHSEngine(ParticleBox):
         return self.coupling is not None
 
     @ti.func
-    def radius(self, p):
-        return ti.cast(self.r[p], f64)
-
-    @ti.kernel
-    def _set_radii(self, n: ti.i32):
-        """The CGP radius 0.5 W^(1/3) d of particles that have none yet (new arrivals)."""
-        pc = self.pc
-        for p in range(n):
-            if self.r[p] <= 0.0:
-                self.r[p] = ti.cast(0.5 * ti.cast(pc.d[p], f64) * ti.pow(ti.max(ti.cast(pc.w[p], f64), 1.0), 1.0 / 3.0),
-                                    f32)
-
-    @ti.func
     def omega(self, p):
         return ti.Vector([ti.cast(self.wx[p], f64), ti.cast(self.wy[p], f64), ti.cast(self.wz[p], f64)])
 

@@ -49,7 +49,7 @@ f32, f64 = ti.f32, ti.f64
 
 MAX_CONTACTS = 16          # tangential-history slots per particle (12 touching equal spheres + walls)
 WALL_ID = 1 << 28          # partner ids of walls: WALL_ID + 2 axis + side
-SCALARS = ("dem_id", "dem_wx", "dem_wy", "dem_wz")   # per-particle, sorted and saved with the store
+SCALARS = ("dem_id", "dem_wx", "dem_wy", "dem_wz", "dem_r")   # per-particle, sorted and saved with the store
 
 
 @ti.data_oriented
@@ -58,21 +58,23 @@ class DEMEngine(ParticleBox):
 
     ``lo``/``hi``/``periodic``: the domain box; ``gas``: the ``GasFields`` whose cell faces are
     the walls (None: the box's planes); ``interphase``: for the gas cell of a particle.
-    ``W``: the real particles per parcel (contact size ``W^(1/3) d``)."""
+    ``W``: the real particles per parcel the contact law scales for (each parcel's sphere is
+    ``w^(1/3) d`` by its own weight w); ``arrivals``: ``(d_max, d_min, m_min)``, the largest
+    and smallest contact diameters and the lightest parcel a solids inlet will bring (the
+    cell list and the collision step are sized for them at the start)."""
 
     def __init__(self, store, params, lo, hi, periodic, gravity, gas=None, interphase=None, W: float = 1.0,
-                 d_max: float | None = None, rho_min: float | None = None, d_min: float | None = None):
+                 arrivals: tuple | None = None):
         self.params = params
         self.law = ContactLaw(params, W)
         self._init_box(store, lo, hi, periodic, gravity, gas, interphase, W, self.law.e_wall)
         for name in SCALARS:
             store.register_scalar(name, -1.0 if name == "dem_id" else 0.0)
         self.pid = store.scalars["dem_id"]
-        self.wx, self.wy, self.wz = (store.scalars[k] for k in SCALARS[1:])
+        self.wx, self.wy, self.wz, self.r = (store.scalars[k] for k in SCALARS[1:])
         cap = store.capacity
-        self.d_max = float(d_max) if d_max is not None else None
-        self.d_min = d_min
-        self.rho_min = rho_min
+        self.arrivals = arrivals
+        self.id_renumbers = 0       # times the ids were given afresh (the tangential springs restarted)
         # two buffers (read the last step's, write this one's), by particle id and slot
         self.hist_id = ti.field(ti.i32, shape=(2, cap, MAX_CONTACTS))
         self.hist_xi = ti.Vector.field(3, f32, shape=(2, cap, MAX_CONTACTS))
@@ -87,6 +89,8 @@ class DEMEngine(ParticleBox):
         self.id_overflow = ti.field(ti.i32, shape=())
         self.overflow = ti.field(ti.i32, shape=())            # contacts beyond MAX_CONTACTS (no history)
         self.pid_capacity = cap
+        if cap >= 1 << 24:
+            raise ValueError(f"DEM: a parcel capacity of {cap} is beyond 2^24 (ids are kept in f32)")
         self.dt_collision = None
         # on the CPU a parallel loop's dispatch (~0.1 ms on 2 cores) outweighs the work of a
         # few thousand particles: the light loops run on one thread up to the grid loops'
@@ -96,28 +100,51 @@ class DEMEngine(ParticleBox):
 
     # ------------------------------------------------------------------ set-up
     def prepare(self):
-        """Size the cell list from the particles present and fix the collision step; ids for
-        particles that have none. Called before the first step (and again when particles of
-        a new size arrive)."""
+        """Before the first step: each particle's contact radius, the cell list sized for the
+        largest sphere present or arriving, the collision step for the smallest and lightest,
+        ids for particles that have none (after a resumed run's load, beyond those it holds)."""
         n = self.pc.n
+        self._set_radii(n)
         d = self.pc.d.to_numpy()[:n].astype(float)
+        w = self.pc.w.to_numpy()[:n].astype(float)
         rho = self.pc.rho.to_numpy()[:n].astype(float)
-        d_max = self.d_max if self.d_max is not None else (float(d.max()) if n else 1.0)
-        d_min = self.d_min if self.d_min is not None else (float(d.min()) if n else d_max)
-        rho_min = self.rho_min if self.rho_min is not None else (float(rho.min()) if n else 1000.0)
-        dc_max = d_max * self.scale
-        if self.cells is None or dc_max > self.cells_diameter:
+        dc = np.cbrt(np.maximum(w, 1.0)) * d
+        m = w * rho * math.pi / 6.0 * d ** 3
+        dc_max, dc_min, m_min = (float(dc.max()), float(dc.min()), float(m.min())) if n else (1e-3, 1e-3, 1e-6)
+        if self.arrivals is not None:
+            a_max, a_min, a_m = self.arrivals
+            dc_max, dc_min, m_min = max(dc_max, a_max), min(dc_min, a_min), min(m_min, a_m)
+        if self.cells is not None and dc_max > self.cells_diameter * (1.0 + 1e-6):
+            # the compiled kernels hold the cell list they were built with
+            raise RuntimeError(f"DEM: a particle of contact diameter {dc_max:.4g} m, larger than the "
+                               f"{self.cells_diameter:.4g} m the cell list was sized for at the start")
+        if self.cells is None:
             self.cells = CellList(self.pc.capacity, self.lo, self.hi, self.periodic, dc_max, self.serial)
             self.cells_diameter = dc_max
-        r = 0.5 * d_min * self.scale
-        m = self.W * rho_min * math.pi / 6.0 * d_min ** 3
-        tc = min(self.law.collision_time(0.5 * m, 0.5 * r), self.law.collision_time(m, r))
+        r = 0.5 * dc_min
+        tc = min(self.law.collision_time(0.5 * m_min, 0.5 * r), self.law.collision_time(m_min, r))
         self.collision_time = tc
         self.dt_collision = tc / float(self.params.steps_per_collision)
+        ids = self.pid.to_numpy()[:n]
+        if n and ids.max() >= 0:
+            self.next_id[None] = max(int(self.next_id[None]), int(ids.max()) + 1)
+        self.admit(n)
+
+    def admit(self, n: int):
+        """Contact radius and id for the particles that have none (a solids inlet's arrivals).
+        When the id range (the store's capacity) is spent, every particle present is numbered
+        afresh and the tangential springs restart (a contact rebuilds its spring within its
+        own duration): counted in ``id_renumbers``."""
+        self._set_radii(n)
         self._assign_ids(n)
         if self.id_overflow[None]:
-            raise RuntimeError(f"DEM: more than {self.pid_capacity} particles over the run; "
-                               "raise numerics.parcel_capacity")
+            ids = np.full(self.pc.capacity, -1.0, dtype=np.float32)
+            ids[:n] = np.arange(n, dtype=np.float32)
+            self.pid.from_numpy(ids)
+            self.hist_id.fill(-1)
+            self.next_id[None] = n
+            self.id_overflow[None] = 0
+            self.id_renumbers += 1
 
     @ti.kernel
     def _assign_ids(self, n: ti.i32):
@@ -322,16 +349,29 @@ class DEM(GasAtParticle):
 
     name = "dem"
 
-    def __init__(self, scene, gas, parcels, interphase):
+    def __init__(self, scene, gas, parcels, interphase, W: float | None = None, inlet_parcel_mass_kg: float = 0.0):
+        """``W``: the parcels' weight for the contact law (default ``numerics.parcel_weight``,
+        else 1); ``inlet_parcel_mass_kg``: the mass of a parcel the solids inlets feed."""
         self.scene = scene
         self.g = gas
         self.pc = parcels
         self.ip = interphase
         grid = scene.grid
-        mats = scene.materials
-        W = scene.numerics.parcel_weight if scene.numerics.parcel_weight else 1.0
+        if W is None:
+            W = scene.numerics.parcel_weight if scene.numerics.parcel_weight else 1.0
+        # what the solids inlets will bring: spheres of their parcels' volume (w^(1/3) d)
+        self.arrivals = bool(scene.solids_inlets)
+        bounds = None
+        if self.arrivals and inlet_parcel_mass_kg > 0:
+            dc = []
+            for s in scene.solids_inlets:
+                mat = scene.material(s.material)
+                d = np.asarray(mat.diameters_m, float)
+                w = inlet_parcel_mass_kg / (mat.density_kg_m3 * math.pi / 6.0 * d ** 3)
+                dc.extend(np.cbrt(np.maximum(w, 1.0)) * d)
+            bounds = (max(dc), min(dc), inlet_parcel_mass_kg)
         self.engine = DEMEngine(parcels, scene.physics.dem, grid.origin, grid.upper, grid.periodic,
-                                scene.physics.gravity, gas=gas, interphase=interphase, W=W)
+                                scene.physics.gravity, gas=gas, interphase=interphase, W=W, arrivals=bounds)
         self._init_gas_coupling(scene, gas)
         self.tau = ti.field(f64, shape=gas.shape)          # no solid stress: zero
         self.removed_mass = self.engine.removed_mass
@@ -390,6 +430,8 @@ class DEM(GasAtParticle):
             return
         if e.dt_collision is None:
             e.prepare()
+        elif self.arrivals:
+            e.admit(n)                  # the solids inlets' new particles: radius and id
         self._gas_forces(n)
         n_sub = e.advance(dt)
         self.collision_steps += n_sub

@@ -4,8 +4,10 @@
 ``solver.solids.cghs.CGHSEngine``. It holds the domain (box, periodic axes, the gas grid
 whose faces are the walls when there is one), and gives their kernels:
 
-* ``mass(p)``, ``radius(p)``: a parcel of W real particles is one sphere of ``W^(1/3) d``
-  carrying their mass (coarse graining, physics.md 2b);
+* ``mass(p)``, ``radius(p)``: a parcel of w real particles is one sphere of ``w^(1/3) d``
+  carrying their mass (coarse graining, physics.md 2b), its radius kept per particle in the
+  subclass's scalar ``r`` (``_set_radii`` gives it to arrivals: a parcel's own weight, so
+  a polydisperse bed of equal-mass parcels has spheres of its parcels' volumes);
 * ``_wall(x, a, side)``: whether a wall bounds the particle at x on that side, and where.
   Without gas the box's planes on its non-periodic axes; with gas the faces of the
   particle's own gas cell that are walls or inlets (stair-step vessels);
@@ -60,7 +62,16 @@ class ParticleBox:
 
     @ti.func
     def radius(self, p):
-        return 0.5 * self.scale * ti.cast(self.pc.d[p], f64)
+        return ti.cast(self.r[p], f64)
+
+    @ti.kernel
+    def _set_radii(self, n: ti.i32):
+        """The CGP radius 0.5 W^(1/3) d of particles that have none yet (new arrivals)."""
+        pc = self.pc
+        for p in range(n):
+            if self.r[p] <= 0.0:
+                self.r[p] = ti.cast(0.5 * ti.cast(pc.d[p], f64) * ti.pow(ti.max(ti.cast(pc.w[p], f64), 1.0), 1.0 / 3.0),
+                                    f32)
 
     # ------------------------------------------------------------------ walls
     @ti.func
