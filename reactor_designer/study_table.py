@@ -61,9 +61,12 @@ def case_facts(cases, plant_path) -> dict:
     """Per case, what its plant file says (built once per batch): the varied inputs in SI
     (``si``) and the similarity groups (``groups``; None with bad input)."""
     facts = {}
+    paths = list(dict.fromkeys(k for c in cases for k in c.inputs))
     for c in cases:
         plant, scene = _case_plant(plant_path, c)
-        facts[c.name] = {"si": {p: _number(_lookup(plant, p)) if plant is not None else None for p in c.inputs},
+        # every varied path, also where this case keeps the plant's value (a listed reference
+        # case then sits on each input's plot at its own value)
+        facts[c.name] = {"si": {p: _number(_lookup(plant, p)) if plant is not None else None for p in paths},
                          "groups": groups(plant, scene) if plant is not None else None}
     return facts
 
@@ -75,7 +78,8 @@ def study_rows(study, cases, out: Path, status: dict, facts: dict) -> list[dict]
         row = {"case": c.name, "status": st.get("status", "pending"), "error": st.get("error")}
         for path, text in c.inputs.items():
             row[path] = text
-            row[f"{path} [SI]"] = facts[c.name]["si"][path]
+        for path, v in facts[c.name]["si"].items():
+            row[f"{path} [SI]"] = v
         summary = None
         sp = out / c.name / "summary.json"
         if sp.is_file():
@@ -137,7 +141,7 @@ def _plots(study, cases, df, out: Path):
     import matplotlib.pyplot as plt
 
     from .export import write_atomic
-    inputs = [p for p in dict.fromkeys(k for c in cases for k in c.inputs)]
+    inputs = list(dict.fromkeys(k for c in cases for k in c.inputs))
     if not inputs or df.empty:
         return
     out.mkdir(parents=True, exist_ok=True)
@@ -145,13 +149,24 @@ def _plots(study, cases, df, out: Path):
         if q not in df or not np.isfinite(pd.to_numeric(df[q], errors="coerce")).any():
             continue
         fig, axes = plt.subplots(1, len(inputs), figsize=(4.5 * len(inputs), 4), squeeze=False)
+        ref = study.reference or cases[0].name
         for ax, path in zip(axes[0], inputs):
             x = pd.to_numeric(df.get(f"{path} [SI]"), errors="coerce")
+            labels = None
+            if not np.isfinite(x).any():   # a value without one number (a composition): its texts in case order
+                text = [c.inputs.get(path) for c in cases]
+                labels = list(dict.fromkeys(t for t in text if t is not None))
+                x = pd.Series([labels.index(t) if t in labels else np.nan for t in text], dtype=float)
             y = pd.to_numeric(df[q], errors="coerce")
             e = pd.to_numeric(df.get(f"{q}_uncertainty"), errors="coerce")
-            ok = np.isfinite(x) & np.isfinite(y)
+            # the cases that vary this input, and the reference (listed cases varying another
+            # input one at a time keep this one at the plant's value: not on this panel)
+            shown = np.array([path in c.inputs or c.name == ref for c in cases])
+            ok = np.isfinite(x) & np.isfinite(y) & shown
             ax.errorbar(x[ok], y[ok], yerr=np.where(np.isfinite(e[ok]), e[ok], 0.0), fmt="o", capsize=3)
-            ax.set_xlabel(f"{path} [SI]")
+            if labels is not None:
+                ax.set_xticks(range(len(labels)), labels, rotation=15, fontsize=8)
+            ax.set_xlabel(path if labels is not None else f"{path} [SI]")
             ax.set_ylabel(q)
         fig.suptitle(f"{study.name}: {q}")
         fig.tight_layout()

@@ -128,12 +128,9 @@ class Model:
         self.interphase = Interphase(self.gas, self.parcels,
                                      mean_velocity_field=scene.physics.mppic.stress_treatment == "snider")
         if scene.physics.solids_model == "dem":
-            from .parcels.solids_flow import parcel_mass_kg
             from .solids.dem import DEM
-            inlet_kg = max([parcel_mass_kg(scene, scene.material(s.material), self.initial_parcel_mass_kg)
-                            for s in scene.solids_inlets], default=0.0)
             self.solids = DEM(scene, self.gas, self.parcels, self.interphase, W=dem_weight(scene, self._seed),
-                              inlet_parcel_mass_kg=inlet_kg)
+                              initial_parcel_mass_kg=self.initial_parcel_mass_kg)
         elif scene.physics.solids_model == "cghs":
             from .solids.cghs import CGHS
             self.solids = CGHS(scene, self.gas, self.parcels, self.interphase)
@@ -495,6 +492,8 @@ class Model:
             g.u[a].from_numpy(st[f"gas/u{a}"])
         keys = ("x", "v", "d", "rho", "w", "drag_rate", "acc", *(f"scalar_{k}" for k in self.parcels.scalars))
         self.parcels.from_numpy({k: st[f"parcels/{k}"] for k in keys if f"parcels/{k}" in st})
+        if hasattr(self.solids, "after_load"):
+            self.solids.after_load()          # DEM: radii and ids of the loaded particles
         self.time_s = float(st["clock/time_s"])
         self.step_count = int(st["clock/step"])
         self.dt_s = float(st["clock/dt_s"])

@@ -221,18 +221,18 @@ def test_pseudo2d_bed_runs_under_cghs_with_only_the_solids_model_changed():
 @pytest.fixture(scope="module")
 def fluidized_pseudo2d(tmp_path_factory):
     """The pseudo-2-D bed fluidized at 0.9 m/s under CGHS (W = 1, the plant's restitution
-    0.986 and friction 0.1), 1.5 s averaged from 0.3 s (the bed slugs: 0.1 s windows spread
-    by +-10 %); about 10 minutes on 2 cores."""
+    0.986 and friction 0.1), 4 s averaged from 1 s (the bed slugs: 0.1 s windows spread by
+    +-10 %, a 1.2 s window left +-6 %); about 40 minutes on 2 cores. The same run as the
+    stored reference ``plants/references/bubbling_bed_pseudo2d.json``."""
     import reactor_designer as rd
-    plant = rd.load_plant("bubbling_bed_pseudo2d", SOFT_START | {"numerics.averaging_start": "0.3 s"})
-    return rd.run(plant, tmp_path_factory.mktemp("cghs"), end_time_s=1.5, pictures=False)
+    plant = rd.load_plant("bubbling_bed_pseudo2d", SOFT_START | {"numerics.averaging_start": "1 s"})
+    return rd.run(plant, tmp_path_factory.mktemp("cghs"), end_time_s=4.0, pictures=False)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the slab's side walls carry 3.0 % of the weight by friction "
-                                       "(mu 0.1): measured 0.964 +- 0.058 of the weight (2026-12-22)")
 def test_pseudo2d_bed_pressure_drop_equals_its_weight_under_cghs(fluidized_pseudo2d):
-    """Issue 11: ``pressure_drop_Pa`` equals the buoyant weight per area within 3 %."""
+    """Issue 11: ``pressure_drop_Pa`` equals the buoyant weight per area within 3 % (measured
+    2026-12-22: 0.977 +- 0.010 of it; the side walls' friction holds 2.5 %)."""
     assert fluidized_pseudo2d["pressure_drop_Pa"] == pytest.approx(pseudo2d_weight_per_area(), rel=0.03)
 
 

@@ -212,20 +212,20 @@ def test_mass_flow_withdrawal_owes_its_rate_while_its_port_is_uncovered():
 
 def test_dem_particles_fed_and_withdrawn_keep_the_ledger_unique_ids_and_their_volume():
     """Under DEM the same solids flow runs (issue 11: one plant under every solids model):
-    the side feed at 2.5 kg/s for 6 s (769 parcels onto the 512-parcel bed, more ids than the
+    the side feed at 5 kg/s for 3 s (769 parcels onto the 512-parcel bed, more ids than the
     store's 1200 over the run) with level control at the bottom. The solids ledger closes
     (initial + in - out = inventory), the inventory is held within 5 %, every particle
     present has its own id (given afresh once, when the range was spent), and each contact
     sphere has its parcel's volume (diameter w^(1/3) d, so a parcel's contact mass is its
-    mass)."""
+    mass); a state loaded back continues the ids beyond its own and has the same radii."""
     from dataclasses import replace
 
     from solver.scene import DEMParams
     draw = SolidsOutlet("drain", PatchLocation(2, -1, (LX / 2, LY / 2, 0.0), "all"), mode="level_control")
-    sc = flow_scene(0.02, 300e-6, solids_inlets=(side_feed(2.5, ((0.0, 2.5), (6.0, 0.0)), "steps"),),
-                    solids_outlets=(draw,), end_time_s=6.5)
+    sc = flow_scene(0.02, 300e-6, solids_inlets=(side_feed(5.0, ((0.0, 5.0), (3.0, 0.0)), "steps"),),
+                    solids_outlets=(draw,), end_time_s=3.3)
     sc = replace(sc, physics=replace(sc.physics, solids_model="dem",
-                                     dem=DEMParams(k_n_N_m=1.0e4, e=0.8, mu=0.3, steps_per_collision=20.0)))
+                                     dem=DEMParams(k_n_N_m=3.0e3, e=0.8, mu=0.3, steps_per_collision=20.0)))
     m = Model(sc)
     m.initialize()
     inv0 = m.parcels.mass_kg()
@@ -233,7 +233,7 @@ def test_dem_particles_fed_and_withdrawn_keep_the_ledger_unique_ids_and_their_vo
 
     def watch(mm, r):
         worst[0] = max(worst[0], abs(mm.parcels.mass_kg() - inv0) / inv0)
-    run(m, 6.5, on_step=watch)
+    run(m, 3.3, on_step=watch)
     n = m.parcels.n
     eng = m.solids.engine
     assert m.solids_in_kg > 14.5 and eng.id_renumbers >= 1
@@ -244,4 +244,12 @@ def test_dem_particles_fed_and_withdrawn_keep_the_ledger_unique_ids_and_their_vo
     p = m.parcels.to_numpy()
     assert np.allclose(eng.r.to_numpy()[:n], 0.5 * np.cbrt(np.maximum(p["w"], 1.0)) * p["d"], rtol=1e-6)
     assert int(eng.nonfinite[None]) == 0
+    # a state loaded into a model whose id counter knows nothing of it (a resumed run, or
+    # --init-from another run): the next arrival's id lies beyond every loaded one
+    st = m.state()
+    eng.next_id[None] = 0
+    eng.r.fill(0.0)
+    m.load_state(st)
+    assert int(eng.next_id[None]) > int(eng.pid.to_numpy()[:n].max())
+    assert np.array_equal(eng.r.to_numpy()[:n], st["parcels/scalar_dem_r"][:n])
     _restart_taichi()

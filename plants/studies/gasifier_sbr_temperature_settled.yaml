@@ -4,12 +4,13 @@
 # built up), then 6 s at the case's inlet split and wall/gas temperature, averaged over the
 # last 4 s. Make the settled run first:
 #   reactor-designer run gasifier_rapagna60 --out runs/gasifier
-# SBR is set by the H2O/N2 split at fixed total flow (20 wt% H2O is SBR 1.0); the bed
-# temperature by the inlet gas and the walls (the bed starts from the settled 1043 K state
-# and follows the walls within about a second: the slice's faces are 1.1 mm apart).
-# The char inventory relaxes more slowly (R3's ~10 s at bed temperature): a 6 s case shows
-# the direction of the change, the from-empty study (gasifier_sbr_temperature.yaml, 20 s a
-# case) its settled size.
+# SBR is set by the H2O/N2 split at fixed total flow (20 wt% H2O is SBR 1.0), the gas
+# composition answering within the gas's residence time (well under a second). The bed
+# temperature is set by the inlet gas and the walls, but the bed starts from the settled
+# state (1019 K against walls at 1043 K) and follows slowly: measured, 6 K of the 50 K step
+# in 6 s. So the temperature cases show the direction of a change, not its size; the
+# from-empty study (gasifier_sbr_temperature.yaml, 20 s a case, about an hour each on
+# 2 cores) gives the settled values.
 name: gasifier_sbr_temperature_settled
 description: Rapagna gasifier from the settled 20 s bed - SBR 0.8, 1.0, 1.2 and bed temperature 720, 770, 820 degC, 6 s a case
 plant: gasifier_rapagna60

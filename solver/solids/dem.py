@@ -125,10 +125,22 @@ class DEMEngine(ParticleBox):
         tc = min(self.law.collision_time(0.5 * m_min, 0.5 * r), self.law.collision_time(m_min, r))
         self.collision_time = tc
         self.dt_collision = tc / float(self.params.steps_per_collision)
+        self._continue_ids(n)
+
+    def _continue_ids(self, n: int):
+        """New ids start beyond every id present (a loaded state brings its own), then
+        arrivals without one get theirs."""
         ids = self.pid.to_numpy()[:n]
         if n and ids.max() >= 0:
             self.next_id[None] = max(int(self.next_id[None]), int(ids.max()) + 1)
         self.admit(n)
+
+    def after_load(self):
+        """After the store was loaded from a state (a resumed run, ``--init-from``, a retry):
+        the radii again from each parcel's d and w (a state written before they were kept has
+        none), the ids continued beyond the loaded ones."""
+        self.r.fill(0.0)
+        self._continue_ids(self.pc.n)
 
     def admit(self, n: int):
         """Contact radius and id for the particles that have none (a solids inlet's arrivals).
@@ -349,9 +361,10 @@ class DEM(GasAtParticle):
 
     name = "dem"
 
-    def __init__(self, scene, gas, parcels, interphase, W: float | None = None, inlet_parcel_mass_kg: float = 0.0):
+    def __init__(self, scene, gas, parcels, interphase, W: float | None = None, initial_parcel_mass_kg: float = 0.0):
         """``W``: the parcels' weight for the contact law (default ``numerics.parcel_weight``,
-        else 1); ``inlet_parcel_mass_kg``: the mass of a parcel the solids inlets feed."""
+        else 1); ``initial_parcel_mass_kg``: the initial bed's parcel mass (what the solids
+        inlets feed parcels of, ``solids_flow.parcel_mass_kg``)."""
         self.scene = scene
         self.g = gas
         self.pc = parcels
@@ -362,14 +375,17 @@ class DEM(GasAtParticle):
         # what the solids inlets will bring: spheres of their parcels' volume (w^(1/3) d)
         self.arrivals = bool(scene.solids_inlets)
         bounds = None
-        if self.arrivals and inlet_parcel_mass_kg > 0:
-            dc = []
+        if self.arrivals:
+            from ..parcels.solids_flow import parcel_mass_kg
+            dc, masses = [], []
             for s in scene.solids_inlets:
                 mat = scene.material(s.material)
+                m_parcel = parcel_mass_kg(scene, mat, initial_parcel_mass_kg)
                 d = np.asarray(mat.diameters_m, float)
-                w = inlet_parcel_mass_kg / (mat.density_kg_m3 * math.pi / 6.0 * d ** 3)
+                w = m_parcel / (mat.density_kg_m3 * math.pi / 6.0 * d ** 3)
                 dc.extend(np.cbrt(np.maximum(w, 1.0)) * d)
-            bounds = (max(dc), min(dc), inlet_parcel_mass_kg)
+                masses.append(m_parcel)
+            bounds = (max(dc), min(dc), min(masses))
         self.engine = DEMEngine(parcels, scene.physics.dem, grid.origin, grid.upper, grid.periodic,
                                 scene.physics.gravity, gas=gas, interphase=interphase, W=W, arrivals=bounds)
         self._init_gas_coupling(scene, gas)
@@ -389,6 +405,9 @@ class DEM(GasAtParticle):
 
     def compute_stress(self):
         pass
+
+    def after_load(self):
+        self.engine.after_load()
 
     def start(self):
         """Before the first step: the collision step fixed, the initial bed's overlaps relaxed

@@ -38,7 +38,6 @@ class ParticleBox:
     def _init_box(self, store, lo, hi, periodic, gravity, gas, interphase, W: float, e_wall: float):
         self.pc = store
         self.W = max(float(W), 1.0)
-        self.scale = self.W ** (1.0 / 3.0)
         self.lo = tuple(float(v) for v in lo)
         self.hi = tuple(float(v) for v in hi)
         self.periodic = tuple(bool(p) for p in periodic)
