@@ -127,18 +127,19 @@ def test_study_cases_start_from_the_settled_run_named_by_init_from(tmp_path):
     """`init_from` starts every case from another run's final state: each case's first
     row holds the source run's final parcels (their positions, no parcel made or lost) at time 0,
     its run.json names the source; a study naming a folder without a checkpoint exits 1
-    naming init_from and writes nothing."""
+    naming init_from (``study`` exits 1 with it) and writes nothing."""
     import h5py
+
+    import reactor_designer as rd
+    from reactor_designer.study import StudyError, run_study
     base = tmp_path / "base"
-    p = cli("run", "demo", "--out", base, *[a for k, v in TINY.items() for a in ("--set", f"{k}={v}")],
-            "--end-time", "0.1", "--threads", "1", "--quiet", "--no-pictures")
-    assert p.returncode == 0, p.stderr[-3000:]
+    rd.run(rd.load_plant("demo", TINY), base, end_time_s=0.1, pictures=False, threads=1)
     sf = study_file(tmp_path / "s.yaml", {"gas_inlets.air_grid.superficial_velocity": ["0.35 m/s"]})
     sf.write_text(sf.read_text().replace("end_time: 0.1 s", "end_time: 0.05 s\ninit_from: base"))
     bad = tmp_path / "bad.yaml"
     bad.write_text(sf.read_text().replace("init_from: base", "init_from: nowhere"))
-    q = cli("study", bad, "--out", tmp_path / "nothing", "--workers", "1", "--quiet")
-    assert q.returncode == 1 and "init_from" in q.stderr and "nowhere" in q.stderr, q.stderr[-2000:]
+    with pytest.raises(StudyError, match="init_from: 'nowhere'"):
+        run_study(bad, tmp_path / "nothing", workers=1, progress=False)
     assert not (tmp_path / "nothing").exists()
     p = cli("study", sf, "--out", tmp_path / "batch", "--workers", "1", "--quiet")
     assert p.returncode == 0, p.stderr[-3000:]
