@@ -1,5 +1,6 @@
 """The bench's phase timer: it partitions a step without changing it."""
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from reactor_designer import cli
@@ -20,6 +21,7 @@ def _run(steps, timer=None):
     return m
 
 
+@pytest.mark.slow        # 17 s, a benchmark tool's check (the suite's 15 minutes)
 def test_phase_timer_leaves_the_step_unchanged():
     """A timed run is the same run: parcels bit for bit (a grid this small runs its grid loops
     and deposition on one thread), and every phase an MP-PIC cold-flow step has took time;

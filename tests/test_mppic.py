@@ -125,6 +125,7 @@ def test_packed_bed_ergun():
     assert dp == pytest.approx(expected, rel=0.05)
 
 
+@pytest.mark.slow        # 28 s; test_packed_bed_ergun keeps the packed bed in CI (the suite's 15 minutes)
 def test_packed_bed_pressure_drop_does_not_depend_on_the_time_step():
     """The same packed bed at dt_max 2 ms and 1 ms (the bed of the tests above): the pressure
     drop over Ergun's (each at its own voidage) agrees within 3 %. The implicit drag predicts

@@ -123,6 +123,7 @@ def test_shipped_studies_load_and_every_case_validates(name):
     assert name not in {r["name"] for r in list_plants()}
 
 
+@pytest.mark.slow        # 40 s; `run --init-from` itself stays in CI (test_run_cli), for the suite's 15 minutes
 def test_study_cases_start_from_the_settled_run_named_by_init_from(tmp_path):
     """`init_from` starts every case from another run's final state: each case's first
     row holds the source run's final parcels (their positions, no parcel made or lost) at time 0,

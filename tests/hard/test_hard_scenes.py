@@ -36,9 +36,11 @@ def _marks(scene, model):
     # are marked slow to keep the suite's time: about 80 s each on 2 cores, compiling)
     if model == "cghs" and scene.models is None:
         return [pytest.mark.slow]
-    # of the restitution/friction sweep, CI runs the restitution extremes under CGHS; the
-    # friction extremes (mu 0 and 1, some 17 s each) are slow, for the suite's 15 minutes
-    if model == "cghs" and any(f"friction={mu}" in scene.id for mu in ("0.0", "1.0")):
+    # of the restitution/friction sweep, CI runs the elastic extreme under CGHS; the friction
+    # extremes (mu 0 and 1) and the near-inelastic one (e 0.01), some 17-20 s each, are slow,
+    # for the suite's 15 minutes
+    if model == "cghs" and (any(f"friction={mu}" in scene.id for mu in ("0.0", "1.0"))
+                            or "restitution=0.01" in scene.id):
         return [pytest.mark.slow]
     return []
 
