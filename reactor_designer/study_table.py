@@ -145,11 +145,11 @@ def _plots(study, cases, df, out: Path):
     if not inputs or df.empty:
         return
     out.mkdir(parents=True, exist_ok=True)
+    ref = study.reference or cases[0].name
     for q in study.outputs:
         if q not in df or not np.isfinite(pd.to_numeric(df[q], errors="coerce")).any():
             continue
         fig, axes = plt.subplots(1, len(inputs), figsize=(4.5 * len(inputs), 4), squeeze=False)
-        ref = study.reference or cases[0].name
         for ax, path in zip(axes[0], inputs):
             x = pd.to_numeric(df.get(f"{path} [SI]"), errors="coerce")
             labels = None

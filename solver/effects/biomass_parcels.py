@@ -70,12 +70,8 @@ class BiomassParcels:
         self.thermo = gas_thermo.of(model)
         self.heat = next(e for e in model.effects if e.name == "heat_transfer")
         self.species = next(e for e in model.effects if e.name == "species")
-        tb = self.thermo.tables
-        missing = [s for s in GAS_SPECIES if s not in tb.species]
-        if missing:
-            raise SceneError(f"physics.effects: the biomass effects need the gas species {', '.join(missing)} "
-                             f"(the gas tables hold {', '.join(tb.species)})")
-        self.idx = {s: tb.index(s) for s in GAS_SPECIES}
+        self.idx = self.thermo.indices(GAS_SPECIES, "physics.effects: the biomass effects (drying, pyrolysis, "
+                                                    "char_gasification)")
         M = {s: float(self.thermo.M[i]) for s, i in self.idx.items()}
         self.M = M
         # element masses from the tables' molar masses (kg/mol), so each reaction conserves

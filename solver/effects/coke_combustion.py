@@ -41,7 +41,6 @@ the solids inlets and carried out by parcels that left; solids turned to gas; CO
 import numpy as np
 import taichi as ti
 
-from ..scene import SceneError
 from ..gas import thermo as gas_thermo
 from .heat_transfer import T_REF_K
 from . import Effect, register
@@ -67,12 +66,8 @@ class CokeCombustion(Effect):
         self.thermo = gas_thermo.of(model)
         self.heat = next(e for e in model.effects if e.name == "heat_transfer")
         self.species = next(e for e in model.effects if e.name == "species")
-        tb = self.thermo.tables
-        missing = [s for s in REACTING if s not in tb.species]
-        if missing:
-            raise SceneError(f"physics.effects: coke_combustion needs the gas species {', '.join(missing)} "
-                             f"(the gas tables hold {', '.join(tb.species)})")
-        self.i_o2, self.i_co, self.i_co2, self.i_h2o = (tb.index(s) for s in REACTING)
+        self.i_o2, self.i_co, self.i_co2, self.i_h2o = self.thermo.indices(REACTING, "physics.effects: "
+                                                                          "coke_combustion").values()
         M = self.thermo.M
         # molar masses (kg/mol) of the tables; the elements' from them, so mass is conserved
         # to round-off by every reaction

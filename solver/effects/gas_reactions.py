@@ -52,10 +52,8 @@ class GasReactions(Effect):
         self.species = next(e for e in model.effects if e.name == "species")
         tb = self.thermo.tables
         for r in self.reactions:
-            missing = sorted({s for s, _ in r.reactants + r.products + r.orders} - set(tb.species))
-            if missing:
-                raise SceneError(f"physics.mechanism: reaction {r.name!r} needs the gas species {', '.join(missing)} "
-                                 f"(the gas tables hold {', '.join(tb.species)})")
+            self.thermo.indices(sorted({s for s, _ in r.reactants + r.products + r.orders}),
+                                f"physics.mechanism: reaction {r.name!r}")
         self.ns, self.nr = self.thermo.ns, len(self.reactions)
         # compile-time tables: per reaction (row, coefficient) of reactants, net change, orders
         self.takes = tuple(tuple((tb.index(s), float(v)) for s, v in r.reactants) for r in self.reactions)

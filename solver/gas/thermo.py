@@ -60,6 +60,16 @@ class GasThermo:
         self.has_temperature = False
         self.RT = gas.enable_variable_eos()
 
+    def indices(self, names, who: str) -> dict:
+        """{species: row of the gas tables} for ``names``; a SceneError saying what ``who``
+        (the effect or the reaction) needs and what the tables hold when one is missing."""
+        tb = self.tables
+        missing = [s for s in names if s not in tb.species]
+        if missing:
+            raise SceneError(f"{who} needs the gas species {', '.join(missing)} "
+                             f"(the gas tables hold {', '.join(tb.species)})")
+        return {s: tb.index(s) for s in names}
+
     def use_mass_fractions(self, transport):
         self.mass_fractions, self.has_species = transport, True
 

@@ -104,7 +104,6 @@ class DEMEngine(ParticleBox):
         largest sphere present or arriving, the collision step for the smallest and lightest,
         ids for particles that have none (after a resumed run's load, beyond those it holds)."""
         n = self.pc.n
-        self._set_radii(n)
         d = self.pc.d.to_numpy()[:n].astype(float)
         w = self.pc.w.to_numpy()[:n].astype(float)
         rho = self.pc.rho.to_numpy()[:n].astype(float)
