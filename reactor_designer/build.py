@@ -90,6 +90,20 @@ def _patches(plant, loc) -> list:
     return out
 
 
+def _jet(loc, k: int):
+    """The jet of port k of a wall slot with ``angle_to_tangent`` (``solver.scene.Jet``), or
+    None. The jet turns counter-clockwise seen from above (toward increasing azimuth), tilted
+    inward from the wall's tangent by the angle: d = cos(a) t - sin(a) r."""
+    if loc.at != "wall" or loc.angle_to_tangent is None or loc.port_area is None:
+        return None
+    az = loc.azimuth_rad() + 2 * math.pi * k / loc.count
+    a = loc.angle_to_tangent
+    c, s = math.cos(az), math.sin(az)
+    d = (-math.sin(a) * c - math.cos(a) * s, -math.sin(a) * s + math.cos(a) * c, 0.0)
+    n = math.hypot(d[0], d[1])
+    return _scene().Jet(direction=(d[0] / n, d[1] / n, 0.0), port_area_m2=loc.port_area)
+
+
 def _flow_area(plant, loc) -> float:
     """Area a velocity of this inlet is taken over (one port)."""
     a = loc.port_area
@@ -200,7 +214,7 @@ def _scene_parts(plant):
             gas_inlets.append(sc.GasInlet(name=name, location=patch, mass_flow_kg_s=total / len(patches),
                                           temperature_K=g.temperature, mass_fractions=Y,
                                           schedule=_schedule(g.schedule, len(patches)),
-                                          schedule_mode=g.schedule_mode))
+                                          schedule_mode=g.schedule_mode, jet=_jet(g.location, k)))
     outlets = []
     for o in plant.outlets:
         patches = _patches(plant, o.location)
@@ -242,6 +256,7 @@ def _scene_parts(plant):
         z0, z1 = bed_span(plant)
         beds = (sc.InitialBed(material=b.material, z_bottom_m=z0, z_top_m=z1, solids_fraction=b.solids_fraction,
                               temperature_K=b.temperature, placement=b.placement, mass_kg=b.mass,
+                              r_inner_m=b.outside_radius,
                               composition=dict(b.composition if b.composition is not None
                                                else plant.material(b.material).composition)),)
     ph = plant.physics
@@ -267,7 +282,7 @@ def _scene_parts(plant):
         sort_interval_steps=n.sort_interval_steps,
         parcel_capacity=int(n.parcel_capacity) if n.parcel_capacity is not None else None, averaging_start_s=n.averaging_start,
         output_interval_s=n.output_interval, checkpoint_interval_s=n.checkpoint_interval, seed=n.seed,
-        guard_retries=n.guard_retries)
+        guard_retries=n.guard_retries, momentum_convection=n.momentum_convection)
     return dict(grid=grid_of(plant), vessel=vessel, gas=_gas(plant), gas_inlets=tuple(gas_inlets),
                 outlets=tuple(outlets), solids_inlets=tuple(solids_inlets), solids_outlets=tuple(solids_outlets),
                 materials=tuple(materials), initial_beds=beds, physics=physics, numerics=numerics, name=plant.name,

@@ -52,8 +52,24 @@ def bed_span(plant) -> tuple[float, float] | None:
     if bed.height is not None:
         return z0, z0 + bed.height
     m = plant.material(bed.material)
-    h = v.height_for_volume(z0, bed.mass / (m.density * bed.solids_fraction))
-    return (z0, z0 + h) if math.isfinite(h) else None
+    target = bed.mass / (m.density * bed.solids_fraction)
+    if bed.outside_radius is None:
+        h = v.height_for_volume(z0, target)
+        return (z0, z0 + h) if math.isfinite(h) else None
+    # an annulus: the vessel's volume less the inner cylinder's, by bisection
+    lo, hi = 0.0, v.z_top - z0
+    if _annulus_volume(plant, z0, z0 + hi) < target:
+        return None
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _annulus_volume(plant, z0, z0 + mid) < target else (lo, mid)
+    return z0, z0 + hi
+
+
+def _annulus_volume(plant, z0, z1) -> float:
+    """The vessel's volume between z0 and z1 beyond the initial bed's ``outside_radius``."""
+    r = plant.initial_bed.outside_radius
+    return max(0.0, plant.vessel.volume_between(z0, z1) - math.pi * r * r * (z1 - z0))
 
 
 def bed_mass(plant) -> float | None:
@@ -65,6 +81,8 @@ def bed_mass(plant) -> float | None:
         return bed.mass
     span = bed_span(plant)
     m = plant.material(bed.material)
+    if bed.outside_radius is not None:
+        return m.density * bed.solids_fraction * _annulus_volume(plant, *span)
     return m.density * bed.solids_fraction * plant.vessel.volume_between(*span)
 
 

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from . import design_gasifier, design_monitors, design_reactor, design_sections
+from . import design_gasifier, design_monitors, design_reactor, design_sections, design_vortex
 from .results import open_results, read_meta, read_series
 
 __all__ = ["batch_means_half_width", "dominant_frequency_Hz", "periodogram", "summarize", "aggregate_replicates", "HEADLINE"]
@@ -185,6 +185,9 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
         z_hi = z_lo + float(f["grid/shape"][2]) * float(f["grid/cell_size"][2])
         heights = meta.get("cross_section_heights_m") or design_sections.default_heights(z_lo, z_hi, out["bed_height_m"])
         out["cross_sections"] = design_sections.cross_sections(f, heights)
+        vortex = design_vortex.vortex(f, meta, s, t0, before, last)
+    if vortex:
+        out["vortex"] = vortex
     if flux:
         out["flux_planes"] = flux
     if probes:

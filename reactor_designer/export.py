@@ -28,6 +28,7 @@ MAX_SERIES_ROWS = 20000
 
 _SUFFIX_UNITS = (("_mole_fractions", "mol/mol"), ("_m2_s2", "m^2/s^2"), ("_kg_s", "kg/s"), ("_kg_m3", "kg/m^3"),
                  ("_wt_percent", "wt%"),
+                 ("_kg_m2_s", "kg m^2/s"), ("_N_m", "N m"),
                  ("_Hz", "Hz"), ("_Pa", "Pa"), ("_N", "N"), ("_m_s", "m/s"), ("_m", "m"), ("_kg", "kg"),
                  ("_s", "s"), ("_K", "K"), ("_W", "W"), ("_J", "J"))
 _HEADLINE_UNITS = {"pressure_drop_Pa": "Pa", "pressure_drop_rows_Pa": "Pa", "bed_height_m": "m",
@@ -156,7 +157,13 @@ def summary_rows(summary: dict) -> list[dict]:
             continue
         if isinstance(v, dict):
             for k2, v2 in v.items():
-                if isinstance(v2, dict):
+                if isinstance(v2, dict) and k == "vortex":
+                    # the vortex unit's torque ledger and slip: one level further
+                    rows.extend({"section": "result", "quantity": f"{k}.{k2}.{k3}", "value": _num(v3),
+                                 "uncertainty_95": None, "unit": unit_of(k3) if unit_of(k3) != "-" else unit_of(k2)}
+                                for k3, v3 in v2.items() if not isinstance(v3, (dict, list)))
+                    continue
+                if isinstance(v2, (dict, list)):
                     continue
                 rows.append({"section": "result", "quantity": f"{k}.{k2}", "value": _num(v2), "uncertainty_95": None,
                              "unit": unit_of(k2) if unit_of(k2) != "-" else unit_of(k)})

@@ -38,6 +38,11 @@ run goes on (``h5py.File(path, "r", libver="latest", swmr=True)``; :func:`open_r
 * with flux planes (``monitors.flux_planes``), ``/series/flux_plane_up_total_kg`` and
   ``/series/flux_plane_down_total_kg`` (N, n_planes): the solids mass through each plane
   towards +axis and -axis since the start (names, axes and positions in the meta);
+* with sub-grid jets (a vortex unit), ``/series/torque_total_Nms`` (N, n_terms): the
+  torques on the gas about the vessel axis integrated since the start
+  (``solver.torque_ledger``; the terms' names in the meta's ``torque_terms``), and
+  ``/series/angular_momentum_kg_m2_s`` (N, 2): that of the gas and of the solids at each row
+  (the chamber's radius and slot azimuths in the meta's ``vortex``);
 * ``/monitors/<probe>/time_s`` and ``/monitors/<probe>/<quantity>``: the probes' rows
   (``reactor_designer.probes``);
 * ``/fields/mean/{eps_s, u_g, u_s, granular_temperature}``: time averages over the samples
@@ -111,6 +116,18 @@ def read_series(f) -> dict:
         out[name] = ds[...]
     n = min(len(v) for v in out.values()) if out else 0
     return {k: v[:n] for k, v in out.items()}
+
+
+def vortex_meta(model) -> dict:
+    """What the design layer needs to read a vortex unit's parcels: the chamber's radius and
+    height, the slots' azimuths (their patches' centres) and the parcels' density."""
+    sc = model.scene
+    cyl = sc.vessel.sections[0]
+    az = [math.atan2(p.spec.location.center[1], p.spec.location.center[0]) for p in model.geometry.patches
+          if getattr(p.spec, "jet", None) is not None]
+    return {"radius_m": float(getattr(cyl, "radius", float("nan"))), "z_bottom_m": float(sc.vessel.z_bottom),
+            "z_top_m": float(sc.vessel.z_top), "slot_azimuths_rad": [float(a) for a in az],
+            "axis_xy_m": [float(v) for v in sc.vessel.axis_xy]}
 
 
 def cell_centre_velocity(gas) -> np.ndarray:
@@ -234,6 +251,12 @@ class ResultsWriter:
             self.profiles.update(flux_plane_up_total_kg=n_planes, flux_plane_down_total_kg=n_planes)
             self.meta["flux_planes"] = [{"name": p.name, "axis": "xyz"[p.axis], "position_m": p.position_m,
                                          "lower_m": p.lower, "upper_m": p.upper} for p in self.flux.planes]
+        self.torque = model.torque      # solver.torque_ledger.TorqueLedger (a vortex unit) or None
+        if self.torque is not None:
+            from solver.torque_ledger import TERMS
+            self.profiles.update(torque_total_Nms=len(TERMS), angular_momentum_kg_m2_s=2)
+            self.meta["torque_terms"] = list(TERMS)
+            self.meta["vortex"] = vortex_meta(model)
         self.probes = probes            # reactor_designer.probes.ProbeSet or None
         if probes is not None:
             self.meta["probes"] = probes.meta()
@@ -448,6 +471,11 @@ class ResultsWriter:
             up, down = self.flux.totals_kg()
             self._profile_buffer["flux_plane_up_total_kg"].append(up)
             self._profile_buffer["flux_plane_down_total_kg"].append(down)
+        if self.torque is not None:
+            from solver.torque_ledger import TERMS
+            self._profile_buffer["torque_total_Nms"].append(np.array([self.torque.totals[k] for k in TERMS]))
+            L = self.torque.content()
+            self._profile_buffer["angular_momentum_kg_m2_s"].append(np.array([L["gas"], L["solids"]]))
         if m.time_s > self.window_start_s + 1e-9 * max(1.0, self.window_start_s):
             ip = m.interphase
             self.sum_eps_s += m.solids_fraction()

@@ -309,6 +309,11 @@ def _simulate(out, plant_name, scene, model, run_meta, window_start, rule, resum
     summary = summarize(res_path, run_meta)
     _write_json(summary, out / "summary.json")
     write_report_xlsx(summary, out / "report.xlsx", res_path)
+    if summary.get("vortex", {}).get("profiles"):
+        from .export import unit_of, write_table
+        import pandas as pd
+        write_table(pd.DataFrame(summary["vortex"]["profiles"]), out / "vortex_profiles.csv",
+                    out / "vortex_profiles.xlsx", "vortex profiles", unit_of)
     for w in summary.get("warnings") or []:
         warn(f"warning: {w}")
     if pictures:

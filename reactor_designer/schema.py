@@ -334,7 +334,9 @@ class Numerics(Base):
     Parcels: exactly one of ``n_parcels`` (in the initial bed), ``parcel_weight`` (real
     particles per parcel) or ``parcel_diameter`` (a parcel as a sphere of that diameter).
     ``parcel_capacity``: parcels the store holds (default: 1.2 x the initial bed's plus what
-    the solids inlets feed, see the README's "Solids flowing through")."""
+    the solids inlets feed, see the README's "Solids flowing through").
+    ``momentum_convection``: ``advective`` (default) or ``conservative`` (flux form: what leaves
+    one control volume enters the next; a vortex unit's swirl needs it, README "Vortex unit")."""
 
     cell_size: Optional[tuple[PosLength, PosLength, PosLength]] = None
     cells: Optional[tuple[PositiveInt, PositiveInt, PositiveInt]] = None
@@ -357,6 +359,7 @@ class Numerics(Base):
     checkpoint_interval: Optional[PosTime] = None
     seed: NonNegInt = 0
     guard_retries: NonNegInt = 3
+    momentum_convection: Literal["advective", "conservative"] = "advective"
 
     _cs = field_validator("cell_size", mode="before")(classmethod(lambda cls, v: _cell_size(v)))
 

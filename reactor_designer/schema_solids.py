@@ -251,7 +251,9 @@ class Material(Base):
 
 class InitialBed(Base):
     """The initial inventory: ``material`` from ``z_bottom`` (default: vessel bottom) up to
-    ``height``, or as much height as ``mass`` fills, at ``solids_fraction``.
+    ``height``, or as much height as ``mass`` fills, at ``solids_fraction``;
+    ``outside_radius``: only beyond that radius from the vessel's axis (an annulus at the
+    wall: a vortex unit's bed, kept away from its central outlet).
     ``changing_inventory: true`` declares that solids in- and outflows need not balance."""
 
     material: Name
@@ -262,6 +264,7 @@ class InitialBed(Base):
     temperature: Temperature = 293.15
     composition: Optional[dict[str, Fraction]] = None
     placement: Literal["lattice", "random"] = "lattice"
+    outside_radius: Optional[PosLength] = None
     changing_inventory: bool = False
 
     @model_validator(mode="after")

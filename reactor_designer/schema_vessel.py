@@ -36,7 +36,8 @@ class Location(_Base):
       normal; 0 deg = +x, 90 deg = +y) or, on a box, ``side`` (x-, x+, y-, y+); a disc
       (``diameter``) or rectangle (``width`` along the wall, ``height``); ``count`` identical
       ports evenly spaced in azimuth starting at ``azimuth``; ``angle_to_tangent`` the jet
-      direction of a gas slot (90 deg = radial, inward).
+      direction of a gas slot (90 deg = radial, inward; below 90 deg the jet turns
+      counter-clockwise seen from above, toward increasing azimuth).
     """
 
     at: Literal["bottom", "top", "wall"]

@@ -164,11 +164,20 @@ def _select_patch_faces(grid, outward: np.ndarray, loc: PatchLocation, taken: np
         sel = (r2 <= loc.radius ** 2 + 1e-12) & (dist <= 1.5 * h + 1e-12)
     else:
         sel = (dist <= 1.5 * h + 1e-12)
+        narrow = []
         for b, hw in zip(others, loc.half_widths):
-            sel &= np.abs(fc[:, b] - loc.center[b]) <= hw + 1e-12
+            if hw < 0.5 * grid.cell_size[b]:
+                narrow.append(b)        # narrower than a face: the line of faces nearest it
+            else:
+                sel &= np.abs(fc[:, b] - loc.center[b]) <= hw + 1e-12
+        for b in narrow:
+            off = np.abs(fc[:, b] - loc.center[b])
+            if sel.any():
+                sel &= off <= off[sel].min() + 1e-9 * grid.cell_size[b]
     if not sel.any() and loc.shape != "all":
-        # a port narrower than a cell (e.g. a vortex unit's slots): its nearest boundary face
-        # carries the whole flow, so mass enters exactly; the jet is a sub-grid source there
+        # a port smaller than a face both ways: its nearest boundary face carries the whole
+        # flow, so mass enters exactly (a slot narrower than a face but taller takes the
+        # column of faces nearest it, above; its jet is a sub-grid source, solver.gas.jets)
         d2 = dist ** 2 + sum((fc[:, b] - loc.center[b]) ** 2 for b in others)
         k = int(np.argmin(d2))
         if d2[k] <= (2.0 * max(grid.cell_size)) ** 2:

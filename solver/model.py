@@ -162,6 +162,7 @@ class Model:
         self._fraction_stale = False
         self._phase_timer = None
         self.flux_planes = None          # solver.monitors.FluxPlanes, made by _make_flux_planes
+        self.torque = None               # solver.torque_ledger.TorqueLedger, when the scene has jets
         self._scan = StepScan(self.gas, self.interphase)
         self._start_peak = None          # the peak solids fraction of the state the run started from
 
@@ -238,6 +239,14 @@ class Model:
         that of the same scene without flux planes."""
         if self.scene.flux_planes and self.flux_planes is None:
             self.flux_planes = FluxPlanes(self.scene, self.parcels)
+        if self.torque is None and any(getattr(i, "jet", None) is not None for i in self.scene.gas_inlets):
+            # sub-grid jets (a vortex unit's slots) and the angular momentum ledger about the
+            # axis, also allocated late
+            from .gas.jets import JetSources
+            from .torque_ledger import TorqueLedger
+            self.gas_solver.jets = JetSources(self.gas, self.geometry, self.scene,
+                                              inflow_at_rest=self.gas_solver.momentum.jet_inflow_at_rest)
+            self.torque = TorqueLedger(self.gas, self.parcels, self.gas_solver.jets, self.gas_solver.momentum)
 
     def _solids_weight_per_height(self):
         """Buoyant weight of the solids per unit height and unit area, per z layer (Pa/m)."""
@@ -267,6 +276,8 @@ class Model:
         with phase(t, "deposit"):
             ip.deposit(dt)
         led = self.gas_solver.step(dt)
+        if self.torque is not None:
+            self.torque.add_step(dt, self.gas_solver.last_jet_torque)
         gas.eps_g_prev.copy_from(gas.eps_g)
         with phase(t, "stress"):
             self.solids.compute_stress()
@@ -481,6 +492,8 @@ class Model:
                 st.update({f"effects/{e.name}/{k}": v for k, v in e.state().items()})
         if self.flux_planes is not None:
             st.update({f"monitors/flux_{k}": v for k, v in self.flux_planes.state().items()})
+        if self.torque is not None:
+            st.update({f"monitors/torque_{k}": v for k, v in self.torque.state().items()})
         return st
 
     def load_state(self, st: dict):
@@ -514,6 +527,9 @@ class Model:
         if self.flux_planes is not None:
             self.flux_planes.load_state({k[len("monitors/flux_"):]: v for k, v in st.items()
                                          if k.startswith("monitors/flux_")})
+        if self.torque is not None:
+            self.torque.load_state({k[len("monitors/torque_"):]: v for k, v in st.items()
+                                    if k.startswith("monitors/torque_")})
         for e in self.effects:
             if hasattr(e, "initialize"):
                 e.initialize(self)        # inlet values and set-up fields; the state overrides the rest

@@ -191,12 +191,34 @@ def _check_schedule(what: str, schedule, mode: str) -> None:
 
 
 @dataclass(frozen=True)
+class Jet:
+    """A sub-grid port's jet: the gas leaves a port of ``port_area_m2`` along ``direction``
+    (a unit vector, into the vessel) at ``mass_flow / (rho port_area)``.
+
+    The patch's faces carry the port's mass exactly, at the faces' own (lower) normal speed;
+    the momentum the jet brings beyond that enters the cells behind the faces as a source
+    (``solver.gas.jets``): a vortex unit's slots, 1 mm wide at 10 degrees to the wall."""
+
+    direction: tuple[float, float, float]
+    port_area_m2: float
+
+    def __post_init__(self):
+        n = math.sqrt(sum(float(c) ** 2 for c in self.direction))
+        _require(len(self.direction) == 3 and abs(n - 1.0) < 1e-6, "jet.direction", self.direction,
+                 "must be a unit 3-vector")
+        _require(self.port_area_m2 > 0 and _finite(self.port_area_m2), "jet.port_area", self.port_area_m2,
+                 "must be a positive area in m^2")
+
+
+@dataclass(frozen=True)
 class GasInlet:
     """A gas inflow with a fixed mass flow, spread uniformly over the patch's faces.
 
     ``schedule``: optional ((time_s, mass_flow_kg_s), ...) replacing ``mass_flow_kg_s`` in
     time: ``ramp`` interpolates linearly between the points (constant outside), ``steps``
-    holds each value from its time on (``mass_flow_kg_s`` before the first)."""
+    holds each value from its time on (``mass_flow_kg_s`` before the first). ``jet``: the
+    direction and area of a port narrower than its faces (``Jet``), or None (the gas enters
+    along the faces' normal)."""
 
     name: str
     location: PatchLocation
@@ -205,6 +227,7 @@ class GasInlet:
     mass_fractions: Mapping[str, float] = field(default_factory=lambda: {"N2": 0.767, "O2": 0.233})
     schedule: tuple[tuple[float, float], ...] = ()
     schedule_mode: Literal["ramp", "steps"] = "ramp"
+    jet: "Jet | None" = None
 
     def __post_init__(self):
         _check_schedule(f"gas_inlets.{self.name}", self.schedule, self.schedule_mode)
@@ -318,7 +341,8 @@ class InitialBed:
 
     ``mass_kg``: when given, the bed holds exactly this mass (the solids fraction is then
     that mass over the solver's gas-cell volume between the heights, which the stair-step
-    vessel makes differ from the plant's smooth one)."""
+    vessel makes differ from the plant's smooth one). ``r_inner_m``: only the gas cells whose
+    centre lies beyond that radius from the vertical axis x = y = 0 (an annulus)."""
 
     material: str
     z_bottom_m: float
@@ -328,8 +352,11 @@ class InitialBed:
     placement: Literal["lattice", "random"] = "lattice"
     mass_kg: float | None = None
     composition: Mapping[str, float] = field(default_factory=dict)
+    r_inner_m: float | None = None
 
     def __post_init__(self):
+        _require(self.r_inner_m is None or (self.r_inner_m >= 0 and _finite(self.r_inner_m)),
+                 "initial_bed.outside_radius", self.r_inner_m, "must be a non-negative radius in m")
         _require(self.z_top_m > self.z_bottom_m, "initial_bed.height", self.z_top_m - self.z_bottom_m, "must be positive")
         _require(0 < self.solids_fraction < 1, "initial_bed.solids_fraction", self.solids_fraction, "must lie in (0, 1)")
         _require(self.mass_kg is None or (self.mass_kg > 0 and _finite(self.mass_kg)), "initial_bed.mass",
@@ -364,7 +391,9 @@ class Numerics:
     checkpoint_interval_s: float | None = None
     seed: int = 0
     guard_retries: int = 3          # retries (smaller dt) of a step a guard refused, per episode
-
+    #: the gas momentum's convection: ``advective`` (upwind u.grad u, solver.gas.momentum) or
+    #: ``conservative`` (upwind fluxes of the faces' control volumes, solver.gas.momentum_flux)
+    momentum_convection: Literal["advective", "conservative"] = "advective"
 
     def __post_init__(self):
         _require(self.end_time_s > 0, "numerics.end_time", self.end_time_s, "must be positive")
@@ -377,6 +406,8 @@ class Numerics:
             _require(self.n_parcels >= 1, "numerics.n_parcels", self.n_parcels, "must be >= 1")
         if self.parcel_weight is not None:
             _require(self.parcel_weight >= 1, "numerics.parcel_weight", self.parcel_weight, "must be >= 1 particle")
+        _require(self.momentum_convection in ("advective", "conservative"), "numerics.momentum_convection",
+                 self.momentum_convection, "must be advective or conservative")
         if self.parcel_capacity is not None:
             _require(self.parcel_capacity >= 16, "numerics.parcel_capacity", self.parcel_capacity,
                      "must be >= 16 parcels")

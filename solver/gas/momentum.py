@@ -18,7 +18,8 @@ Convection is first-order upwind in the advective form, viscous stress is ``mu e
 in beds, and zero in the verification flows), both explicit; walls are no-slip via a
 mirrored ghost value half a cell behind the wall. Face kinds: interior faces are solved;
 wall faces hold 0; inlet faces hold the interstitial inflow velocity G / (eps rho); outlet
-faces are solved with the half-cell gradient to the prescribed face pressure.
+faces are solved with the half-cell gradient to the prescribed face pressure (with the flux
+form, ``solver.gas.momentum_flux``, gas drawn in there enters at the outlet's total pressure).
 """
 
 import taichi as ti
@@ -28,8 +29,17 @@ from ..grid import INTERIOR, INLET, OUTLET
 
 @ti.data_oriented
 class MomentumPredictor:
-    def __init__(self, fields):
+    #: gas an outlet draws in enters at the outlet's total pressure (``FluxFormMomentumPredictor``)
+    inflow_at_total_pressure = False
+    #: whether ``inlet_flux`` separates the inlets' share of the convection
+    inlet_flux_known = False
+    #: a jet's slot faces bring their mass at rest, all of the jet's momentum entering as its
+    #: source (``solver.gas.jets``); else they bring their normal momentum, the source the rest
+    jet_inflow_at_rest = False
+
+    def __init__(self, fields, pressure=None):
         self.f = fields
+        self.pressure = pressure
 
     @ti.func
     def face_value(self, a: ti.template(), I, b: ti.template(), step: ti.template(), wall_sign: ti.template()):
@@ -67,6 +77,39 @@ class MomentumPredictor:
                 s += f.u[b][J]
         return 0.25 * s
 
+    @ti.func
+    def convection(self, a: ti.template(), I, u0, eps, rho):
+        """eps rho (u.grad) u on face I of axis a, first-order upwind (advective form)."""
+        f = self.f
+        h = ti.static(f.h)
+        conv = 0.0
+        for b in ti.static(range(3)):
+            up = self.face_value(a, I, b, 1, -1.0)
+            dn = self.face_value(a, I, b, -1, -1.0)
+            vel = u0
+            if ti.static(b != a):
+                vel = self.transverse_velocity(a, b, I)
+                # zero-gradient ghost for convection next to walls
+                up = self.face_value(a, I, b, 1, 1.0)
+                dn = self.face_value(a, I, b, -1, 1.0)
+            if vel > 0:
+                conv += vel * (u0 - dn) / h[b]
+            else:
+                conv += vel * (up - u0) / h[b]
+        return eps * rho * conv
+
+    @ti.func
+    def wall_flux(self, a: ti.template(), I, u0):
+        """Momentum per unit volume the walls take through the convection of face I (the flux
+        form's stair steps, ``solver.gas.momentum_flux``); none in the advective form."""
+        return 0.0
+
+    @ti.func
+    def inlet_flux(self, a: ti.template(), I, u0):
+        """Momentum per unit volume an inlet face hands face I through the convection (the
+        flux form's, ``solver.gas.momentum_flux``); not separated in the advective form."""
+        return 0.0
+
     @ti.kernel
     def predict(self, a: ti.template(), dt: ti.f64):
         f = self.f
@@ -86,25 +129,15 @@ class MomentumPredictor:
                 k = f.k_drag[a][I]
                 kus = f.k_drag_us[a][I]
                 u0 = f.u[a][I]
-                conv = 0.0
                 visc = 0.0
                 for b in ti.static(range(3)):
                     up = self.face_value(a, I, b, 1, -1.0)
                     dn = self.face_value(a, I, b, -1, -1.0)
                     visc += (up - 2.0 * u0 + dn) / (h[b] * h[b])
-                    vel = u0
-                    if ti.static(b != a):
-                        vel = self.transverse_velocity(a, b, I)
-                        # zero-gradient ghost for convection next to walls
-                        up = self.face_value(a, I, b, 1, 1.0)
-                        dn = self.face_value(a, I, b, -1, 1.0)
-                    if vel > 0:
-                        conv += vel * (u0 - dn) / h[b]
-                    else:
-                        conv += vel * (up - u0) / h[b]
                 dpdx = (f.p[R] - f.p[L]) / h[a]
                 a_f = eps * rho / dt + k
-                rhs = eps * rho * u0 / dt - eps * rho * conv + mu * eps * visc + eps * rho * g_a - eps * dpdx + kus
+                rhs = eps * rho * u0 / dt - self.convection(a, I, u0, eps, rho) + mu * eps * visc + \
+                    eps * rho * g_a - eps * dpdx + kus
                 f.u_star[a][I] = rhs / a_f
                 f.d_coef[a][I] = eps / a_f
             elif kind == OUTLET:
@@ -116,6 +149,10 @@ class MomentumPredictor:
                 kus = f.k_drag_us[a][I]
                 dpdx = ti.cast(side, ti.f64) * (f.patch_pressure[pid] - f.p[C]) / (0.5 * h[a])
                 a_f = eps * rho / dt + k
+                if ti.static(self.inflow_at_total_pressure):
+                    if side * f.u[a][I] < 0.0:
+                        # gas drawn in enters at the outlet's total pressure, p - rho u^2 / 2
+                        a_f += eps * rho * ti.abs(f.u[a][I]) / h[a]
                 f.u_star[a][I] = (eps * rho * f.u[a][I] / dt + eps * rho * g_a - eps * dpdx + kus) / a_f
                 f.d_coef[a][I] = eps / a_f
             elif kind == INLET:

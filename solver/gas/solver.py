@@ -34,11 +34,17 @@ class GasStepLedger:
 class GasSolver:
     def __init__(self, fields, tolerance: float = 1e-8, max_iterations: int = 500, preconditioner: str = "mg"):
         self.f = fields
-        self.momentum = MomentumPredictor(fields)
         self.phase_timer = None      # set by the Model for a timed step (solver.phase_timer)
         self.pressure = PressureSolver(fields, tolerance, max_iterations, preconditioner)
+        if fields.scene.numerics.momentum_convection == "conservative":
+            from .momentum_flux import FluxFormMomentumPredictor
+            self.momentum = FluxFormMomentumPredictor(fields, self.pressure)
+        else:
+            self.momentum = MomentumPredictor(fields)
         self.last = GasStepLedger()
         self.flux_record = None      # a FluxRecord once a transported scalar needs the fluxes
+        self.jets = None             # solver.gas.jets.JetSources, when the scene has sub-grid jets
+        self.last_jet_torque = 0.0   # N m about the vessel axis the jets gave in the last step
 
     def enable_flux_record(self):
         """The step's face mass fluxes and old cell masses, recorded for scalar transport."""
@@ -113,6 +119,8 @@ class GasSolver:
         t = self.phase_timer
         with phase(t, "gas_predictor"):
             self.momentum.run(dt)
+            if self.jets is not None:
+                self.last_jet_torque = self.jets.apply()
         with phase(t, "pressure_solve"):
             ref = f.inflow_kg_s + f.gas_mass() / 1.0
             it = self.pressure.solve(dt, ref)

@@ -25,9 +25,21 @@ def _bed_cells(geometry, z0, z1):
     return frac_z
 
 
+def _columns(geometry, bed) -> np.ndarray:
+    """The gas cells of the bed's columns: all, or those beyond ``r_inner_m`` of the axis."""
+    fluid = geometry.fluid.astype(bool)
+    r_in = getattr(bed, "r_inner_m", None)
+    if r_in is None:
+        return fluid
+    g = geometry.grid
+    xc = [g.origin[a] + (np.arange(g.shape[a]) + 0.5) * g.cell_size[a] for a in range(2)]
+    r = np.hypot(xc[0][:, None], xc[1][None, :])
+    return fluid & (r >= r_in)[:, :, None]
+
+
 def bed_volume_m3(geometry, bed) -> float:
     frac_z = _bed_cells(geometry, bed.z_bottom_m, bed.z_top_m)
-    per_layer = geometry.fluid.sum(axis=(0, 1)) * geometry.grid.cell_volume
+    per_layer = _columns(geometry, bed).sum(axis=(0, 1)) * geometry.grid.cell_volume
     return float((per_layer * frac_z).sum())
 
 
@@ -61,7 +73,8 @@ def seed_bed(geometry, bed, material, n_parcels=None, parcel_weight=None, rng=No
 
     # lattice over the bed's bounding box of gas cells, spacing from the parcel volume
     frac_z = _bed_cells(geometry, bed.z_bottom_m, bed.z_top_m)
-    mask = geometry.fluid & (frac_z[None, None, :] > 0)
+    columns = _columns(geometry, bed)
+    mask = columns & (frac_z[None, None, :] > 0)
     idx = np.argwhere(mask)
     lo = np.array(g.origin) + idx.min(axis=0) * np.array(g.cell_size)
     hi = np.array(g.origin) + (idx.max(axis=0) + 1) * np.array(g.cell_size)
@@ -81,7 +94,7 @@ def seed_bed(geometry, bed, material, n_parcels=None, parcel_weight=None, rng=No
             cand += jitter * (rng.random(cand.shape) - 0.5) * (extent / counts)
         cells = np.floor((cand - np.array(g.origin)) / np.array(g.cell_size)).astype(int)
         cells = np.clip(cells, 0, np.array(g.shape) - 1)
-        inside = geometry.fluid[cells[:, 0], cells[:, 1], cells[:, 2]]
+        inside = columns[cells[:, 0], cells[:, 1], cells[:, 2]]
         inside &= (cand[:, 2] >= bed.z_bottom_m) & (cand[:, 2] <= bed.z_top_m)
         pts = cand[inside]
         ratio = len(pts) / n_parcels
