@@ -11,7 +11,7 @@ sources:
     covers: chamber 80 mm x 15 mm with vertical axis, gas outlet r = 15 mm, 8 slots of 1 mm at 10 deg to the tangent, air 293 K 40 Nm^3/h, outlet 106 kPa, aluminium 500 um 2700 kg/m^3, 10.7 g (60513 particles), Hertz Y 5 MPa, Poisson 0.45, e_pp 0.97, e_pw 0.3, mu_pp 1.0, mu_pw 0.6
     basis: literature
   - ref: assumed here
-    covers: slot height (the full chamber height), outlet on the top plate, initial placement (a ring on the bottom plate beyond r = 32 mm, since a layer over the whole plate loses the 15 % under the outlet at once), cells, time steps, end time (0.3 s, averaged over 0.15-0.3 s; the study's 1 s would take hours here), solids model (MP-PIC, parcels of 10)
+    covers: slot height (the full chamber height), outlet on the top plate, initial placement (a ring on the bottom plate beyond r = 32 mm, since a layer over the whole plate loses the 15 % under the outlet at once), cells, time steps, end time (0.2 s, averaged over 0.1-0.2 s; the study's 1 s would take hours here), solids model (MP-PIC, parcels of 10)
     basis: assumed
 
 gas_inlets:
@@ -42,5 +42,5 @@ numerics:
   parcel_weight: 10
   # the swirl needs the momentum's convection in flux form (README "Vortex unit")
   momentum_convection: conservative
-  end_time: 0.3 s
-  averaging_start: 0.15 s
+  end_time: 0.2 s
+  averaging_start: 0.1 s

@@ -51,9 +51,10 @@ def test_slot_jets_point_ten_degrees_inward_of_the_tangent_counter_clockwise():
 
 
 def _chamber(cells="[4 mm, 4 mm, 3 mm]", convection="conservative"):
-    """The vortex chamber without its solids (a bed of 1e-9 g: a handful of parcels)."""
+    """The vortex chamber without its solids (a bed of 1e-9 g over the plate: a parcel)."""
     from solver.model import Model
     plant = rd.load_plant(PLANT, {"numerics.cell_size": cells, "initial_bed.mass": "1e-9 g",
+                                  "initial_bed.outside_radius": "1 mm",
                                   "physics.solids_model": "mppic", "numerics.momentum_convection": convection})
     return plant, Model(rd.build_scene(plant))
 
@@ -241,7 +242,7 @@ def test_run_writes_the_vortex_profiles_and_torque_ledger(tmp_path):
     vx = s["vortex"]
     plant = rd.load_plant(PLANT)
     m_tot = rd.build.gas_inlet_mass_flow(plant, plant.gas_inlets[0])
-    rho = 106e3 / (rd.build_scene(plant).gas.specific_gas_constant * 293.15)
+    rho = 106e3 / (rd.build_scene(plant).gas.specific_gas_constant * plant.gas_inlets[0].temperature)
     U = m_tot / 8 / (rho * 15e-6)
     nominal = m_tot * U * 0.04 * math.cos(math.radians(10))
     assert vx["torque"]["jets_nominal_N_m"] == pytest.approx(nominal, rel=1e-6)
@@ -258,7 +259,7 @@ def test_run_writes_the_vortex_profiles_and_torque_ledger(tmp_path):
 
 @pytest.mark.slow
 def test_vortex_unit_forms_a_rotating_bed_and_balances_its_torque(tmp_path):
-    """The plant as shipped (MP-PIC, 0.3 s, averaged over 0.15-0.3 s): the solids turn
+    """The plant as shipped (MP-PIC, 0.2 s, averaged over 0.1-0.2 s): the solids turn
     counter-clockwise with the jets at metres per second, held against the outer wall (a
     bed a few millimetres thick, the solids' mean radius beyond 30 mm), and the torque
     balance (jets in = outlet + walls + the rise of angular momentum) closes within 5 %."""
