@@ -190,8 +190,8 @@ class FluxFormMomentumPredictor(MomentumPredictor):
         symmetric in a and b, ``nu (du_a/db + du_b/da)`` with ``nu = max(|m_a| h_a, |m_b| h_b) / 2``,
         the same stress the b-momentum's flux across a takes at that corner, so the pair moves
         no angular momentum about a vertical axis (upwind's own dissipation, ``|m_b| du_a / 2``
-        alone, is not symmetric and turns a swirl down: 11 % of a vortex unit's jet torque at
-        steady state). At least upwind's dissipation on either axis, hence as stable."""
+        alone, is not symmetric: its corner fluxes do not cancel in the torque). At least
+        upwind's dissipation on either axis, hence as stable."""
         f = self.f
         ea = ti.Vector([0, 0, 0])
         ea[a] = 1
