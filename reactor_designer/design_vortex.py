@@ -40,6 +40,7 @@ import math
 import numpy as np
 
 from .design_reactor import _f
+from .results import read_meta
 
 NEAR_BOTTOM_M = 2.0e-3
 RING_RADII_M = (0.037, 0.039)
@@ -48,23 +49,35 @@ N_SECTOR_BINS = 9
 RADIAL_BIN_M = 0.5e-3
 
 
-def _window_snapshots(f, t0: float):
-    """(x, v, d, weight) stacked over the parcel snapshots after t0, weight the real parcels
-    each snapshot row stands for (its stride), or None."""
+def _window_snapshots(f, t0: float, s: dict | None = None):
+    """(x, v, d, volume, n) stacked over the n parcel snapshots after t0, ``volume`` the solids
+    volume each row stands for (a snapshot's rows share the solids inventory of its time in
+    proportion to their d^3: snapshots keep neither the parcels' weights nor every parcel),
+    or None."""
     ts = f["parcels/time_s"][...]
     off = f["parcels/offset"][...]
     stride = f["parcels/stride"][...]
     idx = [k for k, t in enumerate(ts) if t > t0 + 1e-12]
     if not idx:
         return None
+    rho_p = float(read_meta(f).get("solids_density_kg_m3", 0.0))
     xs, vs, ds, ws = [], [], [], []
     for k in idx:
         a, b = int(off[k]), int(off[k + 1])
+        if b <= a:
+            continue
+        d = f["parcels/d"][a:b].astype(float)
         xs.append(f["parcels/x"][a:b].astype(float))
         vs.append(f["parcels/v"][a:b].astype(float))
-        ds.append(f["parcels/d"][a:b].astype(float))
-        ws.append(np.full(b - a, float(stride[k])))
-    return np.concatenate(xs), np.concatenate(vs), np.concatenate(ds), np.concatenate(ws), len(idx)
+        ds.append(d)
+        w = np.full(b - a, float(stride[k])) * d ** 3
+        if s is not None and rho_p > 0 and w.sum() > 0:
+            inv = float(np.interp(ts[k], s["time_s"], s["solids_inventory_kg"]))
+            w = w * (inv / rho_p) / w.sum()
+        ws.append(w)
+    if not xs:
+        return None
+    return np.concatenate(xs), np.concatenate(vs), np.concatenate(ds), np.concatenate(ws), len(xs)
 
 
 def polar(x, v, axis_xy=(0.0, 0.0)):
@@ -191,12 +204,11 @@ def vortex(f, meta, s: dict, t0: float, before: int, last: int) -> dict | None:
         return None
     out = {"torque": torque_ledger(f, meta, s, before, last), "near_bottom_m": NEAR_BOTTOM_M,
            "ring_half_width_m": RING_HALF_WIDTH_M, "slots": len(vm["slot_azimuths_rad"])}
-    snaps = _window_snapshots(f, t0)
+    snaps = _window_snapshots(f, t0, s)
     rho_p = float(meta.get("solids_density_kg_m3", 0.0))
     if snaps is not None:
-        x, v, d, w, n = snaps
-        vol = w * math.pi / 6.0 * d ** 3
-        mass = vol * rho_p
+        x, v, d, vol, n = snaps
+        mass = vol * max(rho_p, 1.0)
         out["profiles"] = sector_profiles(x, v, mass, vm)
         _, _, vt, vr = polar(x, v, vm.get("axis_xy_m", (0.0, 0.0)))
         tot = float(mass.sum())

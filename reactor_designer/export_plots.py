@@ -3,6 +3,9 @@
 * ``plots/axial_profile.png``: bulk density (and gas and solids temperatures) against height;
 * ``plots/pressure_drop.png``: the pressure-drop time series, the averaging window marked,
   and its spectrum (periodogram of the window, the dominant frequency marked);
+* ``plots/vortex_profiles.png`` (a vortex unit): azimuthal and radial particle velocity near
+  the bottom plate against the relative position between slots, at r = 37 and 39 mm, beside
+  the ring-averaged solids fraction against radius;
 * ``plots/solids_fraction_slice.png``: a vertical slice through the axis of the
   time-averaged solids fraction (pyvista, off-screen);
 * ``plots/parcels.png``: the last parcel snapshot, coloured by temperature with heat, else
@@ -90,7 +93,39 @@ def write_plots(summary: dict, results_path, out_dir) -> list[Path]:
         _atomic_png(fig, out / "pressure_drop.png")
         plt.close(fig)
         written.append(out / "pressure_drop.png")
+    vx = summary.get("vortex") or {}
+    if vx.get("profiles"):
+        written.append(_vortex_plot(plt, summary, vx, out / "vortex_profiles.png"))
     return written
+
+
+def _vortex_plot(plt, summary, vx, path):
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(13, 4.2))
+    for r in sorted({p["r_m"] for p in vx["profiles"]}):
+        rows = [p for p in vx["profiles"] if p["r_m"] == r]
+        x = [p["relative_azimuthal_position"] for p in rows]
+        nan = float("nan")
+        a1.plot(x, [nan if p["azimuthal_velocity_m_s"] is None else p["azimuthal_velocity_m_s"] for p in rows],
+                "o-", label=f"r = {r * 1e3:.0f} mm")
+        a2.plot(x, [nan if p["radial_velocity_m_s"] is None else p["radial_velocity_m_s"] for p in rows],
+                "o-", label=f"r = {r * 1e3:.0f} mm")
+    for a, lab in ((a1, "azimuthal"), (a2, "radial")):
+        a.set_xlabel("relative azimuthal position between slots [-]")
+        a.set_ylabel(f"{lab} particle velocity near the bottom plate [m/s]")
+        a.legend()
+    rp = vx.get("radial_profile") or []
+    a3.plot([p["r_m"] * 1e3 for p in rp], [p["solids_fraction"] for p in rp], "-")
+    if vx.get("bed_thickness_m") is not None and rp:
+        a3.axvline((rp[-1]["r_m"] + 0.25e-3 - vx["bed_thickness_m"]) * 1e3, ls="--", c="grey",
+                   label=f"bed {vx['bed_thickness_m'] * 1e3:.1f} mm")
+        a3.legend()
+    a3.set_xlabel("radius [mm]")
+    a3.set_ylabel("solids fraction (ring, window mean) [-]")
+    fig.suptitle(f"{summary.get('plant')}: the rotating bed")
+    fig.tight_layout()
+    _atomic_png(fig, path)
+    plt.close(fig)
+    return path
 
 
 def _image_data(f):
