@@ -120,7 +120,7 @@ def read_series(f) -> dict:
 
 def vortex_meta(model) -> dict:
     """What the design layer needs to read a vortex unit's parcels: the chamber's radius and
-    height, the slots' azimuths (their patches' centres) and the parcels' density."""
+    height and the slots' azimuths (their patches' centres)."""
     sc = model.scene
     cyl = sc.vessel.sections[0]
     az = [math.atan2(p.spec.location.center[1], p.spec.location.center[0]) for p in model.geometry.patches
