@@ -4,7 +4,8 @@ Mass: a bed of solids fraction eps_s between two heights holds eps_s * V * rho_p
 volume of the solver's gas cells in that height range (the stair-step vessel the solver
 sees, partial top layer included), so the deposited solids fraction equals eps_s; a bed
 given by its mass (``InitialBed.mass_kg``) holds exactly that mass, at the solids fraction
-M / (V rho_p).
+M / (V rho_p). A bed with ``r_inner_m`` fills only the gas cells whose centre lies beyond
+that radius from the vertical axis (an annulus at the wall), V counted over those.
 
 Sizes: every parcel carries the same mass M / N, and parcels are split between size classes
 in proportion to the classes' mass fractions (largest remainder), so the plant's mass
