@@ -30,7 +30,7 @@ initial_bed:
   outside_radius: 32 mm                 # a ring at the wall, clear of the 15 mm outlet
 
 # Solids model: MP-PIC, 10 spheres a parcel (6051 parcels). DEM with the study's Hertz
-# contacts (Y 5 MPa) resolves a 66 us collision in 20 steps: 3e5 steps and 2e10
+# contacts (Y 5 MPa) would resolve a 66 us collision (Hertz estimate at 1 m/s) in 20 steps: 3e5 steps and 2e10
 # particle-steps per simulated second, days on two cores; MP-PIC steps at the gas's CFL of
 # the 95 m/s jets (8.5 us on 1.5 mm cells). The DEM section stays for a reference run
 # (--set physics.solids_model=dem --set numerics.parcel_weight=1).

@@ -205,15 +205,14 @@ def vortex(f, meta, s: dict, t0: float, before: int, last: int) -> dict | None:
     out = {"torque": torque_ledger(f, meta, s, before, last), "near_bottom_m": NEAR_BOTTOM_M,
            "ring_half_width_m": RING_HALF_WIDTH_M, "slots": len(vm["slot_azimuths_rad"])}
     snaps = _window_snapshots(f, t0, s)
-    rho_p = float(meta.get("solids_density_kg_m3", 0.0))
     if snaps is not None:
         x, v, d, vol, n = snaps
-        mass = vol * max(rho_p, 1.0)
-        out["profiles"] = sector_profiles(x, v, mass, vm)
+        # one density: the solids volume is the mass weight
+        out["profiles"] = sector_profiles(x, v, vol, vm)
         _, _, vt, vr = polar(x, v, vm.get("axis_xy_m", (0.0, 0.0)))
-        tot = float(mass.sum())
-        out["mean_azimuthal_particle_velocity_m_s"] = _f(np.sum(mass * vt) / tot) if tot > 0 else None
-        out["mean_radial_particle_velocity_m_s"] = _f(np.sum(mass * vr) / tot) if tot > 0 else None
+        tot = float(vol.sum())
+        out["mean_azimuthal_particle_velocity_m_s"] = _f(np.sum(vol * vt) / tot) if tot > 0 else None
+        out["mean_radial_particle_velocity_m_s"] = _f(np.sum(vol * vr) / tot) if tot > 0 else None
         rc, es = radial_solids_fraction(x, vol, n, vm)
         out["bed_thickness_m"] = bed_thickness(rc, es, vm["radius_m"])
         out["radial_profile"] = [{"r_m": _f(a), "solids_fraction": _f(b)} for a, b in zip(rc, es)]

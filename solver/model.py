@@ -161,7 +161,7 @@ class Model:
         # predicted positions; after a step it is refreshed from the parcels when read
         self._fraction_stale = False
         self._phase_timer = None
-        self.flux_planes = None          # solver.monitors.FluxPlanes, made by _make_flux_planes
+        self.flux_planes = None          # solver.monitors.FluxPlanes, made by _make_late_fields
         self.torque = None               # solver.torque_ledger.TorqueLedger, when the scene has jets
         self._scan = StepScan(self.gas, self.interphase)
         self._start_peak = None          # the peak solids fraction of the state the run started from
@@ -203,7 +203,7 @@ class Model:
             if hasattr(e, "initialize"):
                 e.initialize(self)
         self.interphase.deposit()
-        self._make_flux_planes()
+        self._make_late_fields()
         self.gas.eps_g_prev.copy_from(self.gas.eps_g)
         p_ref, z_ref = self._reference_pressure()
         weight = self._solids_weight_per_height()
@@ -233,8 +233,9 @@ class Model:
         self._fraction_stale = False
         return self._scan()[0]
 
-    def _make_flux_planes(self):
-        """The flux planes' fields, allocated after the first kernel ran: Taichi has then
+    def _make_late_fields(self):
+        """The flux planes' fields and, with sub-grid jets, the jets' sources and the torque
+        ledger, allocated after the first kernel ran: Taichi has then
         materialised the other fields' tree, whose layout (and so every cached kernel) stays
         that of the same scene without flux planes."""
         if self.scene.flux_planes and self.flux_planes is None:
@@ -519,7 +520,7 @@ class Model:
         if self.solids_flow is not None:
             self.solids_flow.initialize()
             self.solids_flow.load_state({k.split("/", 1)[1]: v for k, v in st.items() if k.startswith("solids_flow/")})
-        self._make_flux_planes()
+        self._make_late_fields()
         if self._start_peak is None:
             self.mark_start()
         else:

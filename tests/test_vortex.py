@@ -75,27 +75,33 @@ def test_jets_bring_their_torque_m_u_r_cos_alpha(taichi_cpu):
     assert m.gas_solver.jets.nominal_torque() == pytest.approx(analytic, rel=1e-9)
 
 
+def _still_gas(scene, p_Pa):
+    """Gas fields and solver of a scene with no solids (eps 1) at uniform pressure."""
+    from solver.gas import GasFields, GasSolver
+    f = GasFields(scene, build_geometry(scene))
+    gs = GasSolver(f, tolerance=1e-12)
+    f.p.fill(p_Pa)
+    f.update_density_from_pressure()
+    for a in range(3):
+        f.eps_face[a].fill(1.0)
+    f.eps_g.fill(1.0)
+    f.eps_g_prev.fill(1.0)
+    return f, gs
+
+
 def test_flux_form_convection_conserves_momentum_in_a_periodic_box(taichi_cpu):
     """A periodic box, no walls, no forces, a discretely divergence-free swirl: the flux form
     keeps the gas's total x and y momentum (what leaves one control volume enters the next;
     measured 8e-6 of the motion after 40 steps, the gas's compressibility: the control
     volumes' density changes, which the flux form's u div(m) term carries); the advective
     form loses 9 % of it."""
-    from solver.gas import GasFields, GasSolver
     from solver.scene import Numerics
     n, L = 16, 0.016
     drift = {}
     for conv in ("conservative", "advective"):
         sc = box_scene((L, L, L / n * 2), (n, n, 2), periodic=(True, True, True), gravity=(0.0, 0.0, 0.0),
                        numerics=Numerics(momentum_convection=conv))
-        f = GasFields(sc, build_geometry(sc))
-        gs = GasSolver(f, tolerance=1e-12)
-        f.p.fill(101325.0)
-        f.update_density_from_pressure()
-        for a in range(3):
-            f.eps_face[a].fill(1.0)
-        f.eps_g.fill(1.0)
-        f.eps_g_prev.fill(1.0)
+        f, gs = _still_gas(sc, 101325.0)
         # stream function on the cell corners: u = dpsi/dy on x-faces, v = -dpsi/dx on y-faces
         k = 2 * math.pi / L
         xc = np.arange(n + 1) * L / n
@@ -121,19 +127,12 @@ def test_flux_form_convection_keeps_the_angular_momentum_of_a_closed_stair_stepp
     momentum about the axis; all the convection's torque is what it hands the stair steps
     (``wall_flux``), to round-off. (The upwind corner fluxes of before lost 15 % of L U / R.)"""
     import dataclasses
-    from solver.gas import GasFields, GasSolver
     from solver.torque_ledger import TorqueLedger
     sc = rd.build_scene(rd.load_plant(PLANT, {"numerics.cell_size": "[4 mm, 4 mm, 3 mm]",
                                               "numerics.momentum_convection": "conservative"}))
     sc = dataclasses.replace(sc, gas_inlets=(), outlets=(), initial_beds=())
     geo = build_geometry(sc)
-    f = GasFields(sc, geo)
-    gs = GasSolver(f, tolerance=1e-12)
-    f.p.fill(106000.0)
-    f.update_density_from_pressure()
-    for a in range(3):
-        f.eps_face[a].fill(1.0)
-    f.eps_g.fill(1.0)
+    f, gs = _still_gas(sc, 106000.0)
     g = sc.grid
     nx, ny, nz = g.shape
     h, o = g.cell_size, g.origin

@@ -47,7 +47,7 @@ class JetSources:
         o = np.asarray(g.origin, dtype=float)
         p_out = scene.outlets[0].pressure_Pa if scene.outlets else scene.gas.pressure_Pa
         R = scene.gas.specific_gas_constant
-        cells, pids, coefs = [], [], []
+        cells, pids, coefs, rho_inv = [], [], [], []
         # nominal jet torque and the faces' own inflow torque, per (kg/s)^2 of the patch
         self.jets = []
         for pid, patch in enumerate(geometry.patches):
@@ -92,12 +92,11 @@ class JetSources:
                 coefs.append(coef)
             cells.extend(behind.tolist())
             pids.extend([pid] * n_c)
+            rho_inv.extend([1.0 / rho_jet] * n_c)
             self.jets.append({"name": spec.name, "pid": pid, "rho_jet": rho_jet, "area_faces_m2": A_f,
                               "port_area_m2": A_p, "torque_per_G2": tq_jet / rho_jet,
                               "face_torque_per_G2": tq_faces / rho_jet})
         self.n = len(cells)
-        self.rho_inv = np.array([1.0 / self.jets[[j["pid"] for j in self.jets].index(p)]["rho_jet"]
-                                 for p in pids]) if pids else np.zeros(0)
         n = max(self.n, 1)
         self.cell = ti.Vector.field(3, ti.i32, shape=n)
         self.pid = ti.field(ti.i32, shape=n)
@@ -105,7 +104,7 @@ class JetSources:
         if self.n:
             self.cell.from_numpy(np.asarray(cells, dtype=np.int32))
             self.pid.from_numpy(np.asarray(pids, dtype=np.int32))
-            self.coef.from_numpy(np.asarray(coefs) * self.rho_inv[:, None])
+            self.coef.from_numpy(np.asarray(coefs) * np.asarray(rho_inv)[:, None])
 
     def nominal_torque(self) -> float:
         """The jets' torque at the patches' present mass fluxes, N m: sum m U (r_port x d)_z."""

@@ -83,6 +83,38 @@ class FluxFormMomentumPredictor(MomentumPredictor):
         return m
 
     @ti.func
+    def _cv_fluxes(self, a: ti.template(), b: ti.template(), I):
+        """Mass fluxes per unit area (hi, lo) through the two faces across b of face I's
+        control volume (axis a)."""
+        ea = ti.Vector([0, 0, 0])
+        ea[a] = 1
+        eb = ti.Vector([0, 0, 0])
+        eb[b] = 1
+        hi = 0.0
+        lo = 0.0
+        if ti.static(b == a):
+            # the control volume's faces are the centres of the cells ahead and behind
+            hi = 0.5 * (self._flux(a, I) + self._flux(a, I + ea))
+            lo = 0.5 * (self._flux(a, I - ea) + self._flux(a, I))
+        else:
+            # its faces across b: the b-faces of the two cells it spans, averaged
+            hi = 0.5 * (self._flux(b, I - ea + eb) + self._flux(b, I + eb))
+            lo = 0.5 * (self._flux(b, I - ea) + self._flux(b, I))
+        return hi, lo
+
+    @ti.func
+    def _gas_corners(self, a: ti.template(), b: ti.template(), I):
+        """Whether the corners of face I's control volume across b (hi, lo) have gas in all
+        four cells around them (face I's own two cells are gas)."""
+        f = self.f
+        ea = ti.Vector([0, 0, 0])
+        ea[a] = 1
+        eb = ti.Vector([0, 0, 0])
+        eb[b] = 1
+        return (f.is_fluid(I - ea + eb) == 1 and f.is_fluid(I + eb) == 1,
+                f.is_fluid(I - ea - eb) == 1 and f.is_fluid(I - eb) == 1)
+
+    @ti.func
     def convection(self, a: ti.template(), I, u0, eps, rho):
         f = self.f
         h = ti.static(f.h)
@@ -92,16 +124,7 @@ class FluxFormMomentumPredictor(MomentumPredictor):
         for b in ti.static(range(3)):
             eb = ti.Vector([0, 0, 0])
             eb[b] = 1
-            hi = 0.0
-            lo = 0.0
-            if ti.static(b == a):
-                # the control volume's faces are the centres of the cells ahead and behind
-                hi = 0.5 * (self._flux(a, I) + self._flux(a, I + ea))
-                lo = 0.5 * (self._flux(a, I - ea) + self._flux(a, I))
-            else:
-                # its faces across b: the b-faces of the two cells it spans, averaged
-                hi = 0.5 * (self._flux(b, I - ea + eb) + self._flux(b, I + eb))
-                lo = 0.5 * (self._flux(b, I - ea) + self._flux(b, I))
+            hi, lo = self._cv_fluxes(a, b, I)
             up = self.face_value(a, I, b, 1, 1.0)
             dn = self.face_value(a, I, b, -1, 1.0)
             if ti.static(b == a):
@@ -115,8 +138,7 @@ class FluxFormMomentumPredictor(MomentumPredictor):
             sym_lo = False
             if ti.static(a < 2 and b < 2 and b != a):
                 # a corner of the horizontal plane with gas in its four cells
-                sym_hi = f.is_fluid(I - ea + eb) == 1 and f.is_fluid(I + eb) == 1
-                sym_lo = f.is_fluid(I - ea - eb) == 1 and f.is_fluid(I - eb) == 1
+                sym_hi, sym_lo = self._gas_corners(a, b, I)
             if sym_hi:
                 conv += (self._corner_flux(a, b, I + eb, u0, up, hi) - u0 * hi) / h[b]
             elif hi < 0.0:
@@ -140,11 +162,8 @@ class FluxFormMomentumPredictor(MomentumPredictor):
         ea[a] = 1
         out = 0.0
         for b in ti.static(range(2)):
-            eb = ti.Vector([0, 0, 0])
-            eb[b] = 1
+            hi, lo = self._cv_fluxes(a, b, I)
             if ti.static(b == a):
-                hi = 0.5 * (self._flux(a, I) + self._flux(a, I + ea))
-                lo = 0.5 * (self._flux(a, I - ea) + self._flux(a, I))
                 Jh, ih = f.wrap_face(a, I + ea)
                 Jl, il = f.wrap_face(a, I - ea)
                 if ih and f.face_kind[a][Jh] == WALL and hi > 0.0:
@@ -152,11 +171,10 @@ class FluxFormMomentumPredictor(MomentumPredictor):
                 if il and f.face_kind[a][Jl] == WALL and lo < 0.0:
                     out -= lo * u0 / h[a]
             elif ti.static(a < 2):
-                hi = 0.5 * (self._flux(b, I - ea + eb) + self._flux(b, I + eb))
-                lo = 0.5 * (self._flux(b, I - ea) + self._flux(b, I))
-                if not (f.is_fluid(I - ea + eb) == 1 and f.is_fluid(I + eb) == 1):
+                gas_hi, gas_lo = self._gas_corners(a, b, I)
+                if not gas_hi:
                     out += hi * u0 / h[b]
-                if not (f.is_fluid(I - ea - eb) == 1 and f.is_fluid(I - eb) == 1):
+                if not gas_lo:
                     out -= lo * u0 / h[b]
         return out
 
@@ -170,8 +188,7 @@ class FluxFormMomentumPredictor(MomentumPredictor):
         ea = ti.Vector([0, 0, 0])
         ea[a] = 1
         out = 0.0
-        hi = 0.5 * (self._flux(a, I) + self._flux(a, I + ea))
-        lo = 0.5 * (self._flux(a, I - ea) + self._flux(a, I))
+        hi, lo = self._cv_fluxes(a, a, I)
         Jh, ih = f.wrap_face(a, I + ea)
         Jl, il = f.wrap_face(a, I - ea)
         if ih and f.face_kind[a][Jh] == INLET and hi < 0.0 and not self._jet_face(a, Jh, ih):
