@@ -95,6 +95,7 @@ class Interphase:
         self._tau = None              # the stress field of the last face_data
         self.inv_volume = 1.0 / gas.cell_volume
         self.serial_scatter = runtime.serial_scatter()   # few CPU threads: plain adds beat atomics
+        self.part = parcels.partition                      # and a thread per slab block (``scatter``)
 
     # ------------------------------------------------------------------ geometry helpers
     @ti.func
@@ -229,41 +230,105 @@ class Interphase:
         for I in ti.grouped(ti.ndrange(*self.vol_v.shape)):
             self.vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
 
-    @ti.kernel
-    def _deposit(self, n: ti.i32, dt: ti.f64):
+    @ti.func
+    def _add(self, fld: ti.template(), J, val, plain: ti.template()):
+        """``fld[J] += val``; with ``plain`` a plain load and store, where no other thread
+        writes fld[J] in the loop (a slab partition's first pass: ``scatter``), since in a
+        parallel loop Taichi makes ``+=`` an atomic add."""
+        if ti.static(plain):
+            fld[J] = fld[J] + val
+        else:
+            fld[J] += val
+
+    @ti.func
+    def stencil_slabs(self, x, own):
+        """The first and last x-slab (unwrapped) that the trilinear stencil of x, folded onto
+        ``own`` where it leaves the gas, and ``own`` itself touch: for ``SlabPartition.owns``.
+        A corner beyond a wall folds onto ``own``; one beyond a periodic face wraps, and stays
+        out of range here (the parcel goes to the partition's second pass)."""
+        g = self.g
+        i0, _ = self.stencil_base(x, -1)
+        lo = i0[0]
+        hi = i0[0] + 1
+        if ti.static(not g.periodic[0]):
+            lo = ti.max(lo, 0)
+            hi = ti.min(hi, g.shape[0] - 1)
+        return ti.min(lo, own[0]), ti.max(hi, own[0])
+
+    @ti.func
+    def scatter(self, n, body: ti.template(), margin: ti.template(), arg):
+        """Run ``body(p, slot, plain, arg)`` for every live parcel p < n, each parcel once.
+
+        On a CPU with a few threads and a slab partition (``solver.parcels.slab_partition``):
+        a first loop with one thread per block runs the parcels whose stencil
+        (``stencil_slabs``, widened by ``margin`` slabs for a body that also writes its own
+        cell's neighbours) lies inside their block's slabs, with ``plain`` True (no other
+        thread writes those cells in that loop) and ``slot`` the block (for a body's global
+        sums, which its solids model keeps per block), and marks the others, which one
+        thread then runs in index order with slot 0. Else one loop: on one thread where ``serial_scatter`` (plain
+        adds), in parallel with atomic adds otherwise (a GPU, many CPU threads). A ``+=`` in
+        the body to anything else than the block's cells (a global sum) stays atomic."""
+        pc = self.pc
+        part = self.part
+        if ti.static(part.on):
+            ti.loop_config(block_dim=1)
+            for b in range(part.blocks):
+                lo, hi = part.block_range(b, n)
+                for p in range(lo, hi):
+                    if pc.cell[p] >= 0:
+                        x = pc.x[p]
+                        s_lo, s_hi = self.stencil_slabs(x, self.own_cell(x))
+                        if part.owns(b, s_lo - margin, s_hi + margin):
+                            body(p, b, True, arg)
+                        else:
+                            part.deferred[p] = ti.cast(1, ti.u8)
+            ti.loop_config(serialize=True)
+            for p in range(n):
+                if part.deferred[p] != 0:
+                    part.deferred[p] = ti.cast(0, ti.u8)
+                    body(p, 0, False, arg)
+        else:
+            ti.loop_config(serialize=self.serial_scatter)
+            for p in range(n):
+                if pc.cell[p] >= 0:
+                    body(p, 0, False, arg)
+
+    @ti.func
+    def _deposit_one(self, p, _slot, plain: ti.template(), dt):
         g = self.g
         pc = self.pc
         inv_v = ti.static(self.inv_volume)
-        ti.loop_config(serialize=self.serial_scatter)
-        for p in range(n):
-            if pc.cell[p] >= 0:
-                x = pc.x[p]
-                v = ti.cast(pc.v[p], f64)
-                d = ti.cast(pc.d[p], f64)
-                w = ti.cast(pc.w[p], f64)
-                vol = w * (math.pi / 6.0) * d * d * d
-                # the semi-implicit drag impulse the push will give this parcel, as a linear
-                # function of the new gas velocity (see ``solver.solids.mppic``)
-                D = ti.cast(pc.drag_rate[p], f64)
-                k = vol * ti.cast(pc.rho[p], f64) * D / (1.0 + dt * D)
-                us = v + dt * ti.cast(pc.acc[p], f64)
-                own = self.own_cell(x)
-                i0, fr = self.stencil_base(x, -1)
-                for c in range(8):
-                    J, wgt = self.corner_cell(i0, fr, own, c)
-                    self.eps_s[J] += vol * wgt * inv_v
-                    # the drag sums with the same weights; each face takes the mean of its
-                    # two cells', the transpose of how the parcel reads the faces
-                    self.k_cell[J] += k * wgt * inv_v
-                    self.k_us_cell[J] += k * wgt * inv_v * us
-                    if ti.static(self.mean_velocity_field):
-                        self.vol_v[J] += vol * wgt * inv_v * v
-                self.s_vol[own] += vol
-                self.s_vol_v[own] += vol * v
-                self.s_vol_v2[own] += vol * v * v
-                self.s_wd2[own] += w * d * d
-                self.s_wd3[own] += w * d * d * d
-                self.count[own] += 1
+        x = pc.x[p]
+        v = ti.cast(pc.v[p], f64)
+        d = ti.cast(pc.d[p], f64)
+        w = ti.cast(pc.w[p], f64)
+        vol = w * (math.pi / 6.0) * d * d * d
+        # the semi-implicit drag impulse the push will give this parcel, as a linear
+        # function of the new gas velocity (see ``solver.solids.mppic``)
+        D = ti.cast(pc.drag_rate[p], f64)
+        k = vol * ti.cast(pc.rho[p], f64) * D / (1.0 + dt * D)
+        us = v + dt * ti.cast(pc.acc[p], f64)
+        own = self.own_cell(x)
+        i0, fr = self.stencil_base(x, -1)
+        for c in range(8):
+            J, wgt = self.corner_cell(i0, fr, own, c)
+            self._add(self.eps_s, J, vol * wgt * inv_v, plain)
+            # the drag sums with the same weights; each face takes the mean of its
+            # two cells', the transpose of how the parcel reads the faces
+            self._add(self.k_cell, J, k * wgt * inv_v, plain)
+            self._add(self.k_us_cell, J, k * wgt * inv_v * us, plain)
+            if ti.static(self.mean_velocity_field):
+                self._add(self.vol_v, J, vol * wgt * inv_v * v, plain)
+        self._add(self.s_vol, own, vol, plain)
+        self._add(self.s_vol_v, own, vol * v, plain)
+        self._add(self.s_vol_v2, own, vol * v * v, plain)
+        self._add(self.s_wd2, own, w * d * d, plain)
+        self._add(self.s_wd3, own, w * d * d * d, plain)
+        self._add(self.count, own, 1, plain)
+
+    @ti.kernel
+    def _deposit(self, n: ti.i32, dt: ti.f64):
+        self.scatter(n, self._deposit_one, 0, dt)
 
     @ti.kernel
     def _finish_cells(self):
@@ -380,30 +445,31 @@ class Interphase:
         self._face_column(a, 1, self._tau, out)
         return out
 
-    @ti.kernel
-    def _deposit_volume(self, n: ti.i32):
+    @ti.func
+    def _deposit_volume_one(self, p, _slot, plain: ti.template(), _arg):
         pc = self.pc
         inv_v = ti.static(self.inv_volume)
+        x = pc.x[p]
+        d = ti.cast(pc.d[p], f64)
+        vol = ti.cast(pc.w[p], f64) * (math.pi / 6.0) * d * d * d
+        own = self.own_cell(x)
+        self._add(self.pred_vol, own, vol, plain)
+        self._add(self.pred_vol_v, own, vol * ti.cast(pc.v[p], f64), plain)
+        self._add(self.pred_vol_x, own, vol * x, plain)
+        i0, fr = self.stencil_base(x, -1)
+        for c in range(8):
+            J, wgt = self.corner_cell(i0, fr, own, c)
+            self._add(self.eps_s, J, vol * wgt * inv_v, plain)
+
+    @ti.kernel
+    def _deposit_volume(self, n: ti.i32):
         ti.loop_config(serialize=self.g.serial)
         for I in ti.grouped(ti.ndrange(*self.eps_s.shape)):
             self.eps_s[I] = 0.0
             self.pred_vol[I] = 0.0
             self.pred_vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
             self.pred_vol_x[I] = ti.Vector([0.0, 0.0, 0.0])
-        ti.loop_config(serialize=self.serial_scatter)
-        for p in range(n):
-            if pc.cell[p] >= 0:
-                x = pc.x[p]
-                d = ti.cast(pc.d[p], f64)
-                vol = ti.cast(pc.w[p], f64) * (math.pi / 6.0) * d * d * d
-                own = self.own_cell(x)
-                self.pred_vol[own] += vol
-                self.pred_vol_v[own] += vol * ti.cast(pc.v[p], f64)
-                self.pred_vol_x[own] += vol * x
-                i0, fr = self.stencil_base(x, -1)
-                for c in range(8):
-                    J, wgt = self.corner_cell(i0, fr, own, c)
-                    self.eps_s[J] += vol * wgt * inv_v
+        self.scatter(n, self._deposit_volume_one, 0, 0.0)
 
     def deposit_volume(self):
         """Solids fraction of the parcels where they are now (the predicted state, for the

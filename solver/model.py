@@ -283,8 +283,8 @@ class Model:
         with phase(t, "stress"):
             self.solids.compute_stress()
             ip.face_data(self.solids.tau)
-        self.solids.removed_mass[None] = 0.0
-        self.solids.removed_count[None] = 0
+        self.solids.removed_mass.fill(0)
+        self.solids.removed_count.fill(0)
         fp = self.flux_planes
         if fp is not None:
             fp.mark(self.parcels.n)
@@ -293,8 +293,9 @@ class Model:
         self.solids.correct(dt)
         if fp is not None:
             fp.count(self.parcels.n)
-        out_kg = float(self.solids.removed_mass[None])
-        out_n = int(self.solids.removed_count[None])
+        # per block of the parcels' scatters under MP-PIC (``Interphase.scatter``)
+        out_kg = float(self.solids.removed_mass.to_numpy().sum())
+        out_n = int(self.solids.removed_count.to_numpy().sum())
         in_kg = cyclone_kg = 0.0
         resort = False
         self.last_flow = None

@@ -203,6 +203,24 @@ def serial_scatter() -> bool:
     return threads < PARALLEL_SCATTER_THREADS
 
 
+def scatter_blocks() -> int:
+    """How many parcel blocks a scatter runs as, one thread each, where the scatters would
+    otherwise run on one thread (``serial_scatter``): the CPU's threads there, else 1
+    (``solver.parcels.slab_partition``; 1 keeps the single loop: one thread, or atomics).
+    ``$REACTOR_DESIGNER_SCATTER_BLOCKS`` sets it (1 turns the partition off)."""
+    key = _state["arch"]
+    if key is None or not serial_scatter():
+        return 1
+    raw = os.environ.get("REACTOR_DESIGNER_SCATTER_BLOCKS")
+    if raw is not None:
+        try:
+            return max(1, int(raw))
+        except ValueError:
+            raise ValueError(f"REACTOR_DESIGNER_SCATTER_BLOCKS: {raw!r} is not a whole number "
+                             f"(1 keeps the scatters on one thread)") from None
+    return max(1, int(key[1] or os.cpu_count() or 1))
+
+
 def current() -> dict | None:
     """The Taichi set-up in use ({"arch", "threads", "device_memory_GB", "debug"}), or None."""
     key = _state["arch"]

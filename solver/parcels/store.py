@@ -4,7 +4,9 @@ Per parcel (bytes): position f64 x3 (24; f32 would resolve only 2 um in a 16 m v
 velocity f32 x3 (12), diameter, density, weight (real particles per parcel) and the last
 linearised drag rate D_p = beta / (eps_s rho_p) in f32 (16), the last non-drag
 acceleration f32 x3 (12: gravity and pressure gradient, for the gas's drag sums), cell
-index i32 (4): 68 bytes, plus 44 bytes of sort buffers = 112 bytes. Active parcels occupy ``[0, n)``; a removed
+index i32 (4): 68 bytes, plus 44 bytes of sort buffers = 112 bytes (113 with the scatters'
+slab partition, ``solver.parcels.slab_partition``, on a CPU with a few threads). Active
+parcels occupy ``[0, n)``; a removed
 parcel gets ``cell = -1`` and is dropped by the next ``compact_and_sort``.
 
 The counting sort (by linear cell index) keeps parcels of a cell contiguous in memory, so
@@ -13,7 +15,14 @@ the deposition and interpolation kernels touch the grid with locality.
 import numpy as np
 import taichi as ti
 
+from .. import runtime
+from .slab_partition import SlabPartition
+
 f32, f64 = ti.f32, ti.f64
+
+# below this capacity the scatters keep their single loop: a second thread's dispatch (about
+# 0.1 ms on the CI machines) costs more than it saves on a few thousand parcels
+PARTITION_MIN_PARCELS = 4096
 
 
 @ti.data_oriented
@@ -59,6 +68,9 @@ class ParcelStore:
         # sorted, checkpointed and filled on injection like the base fields
         self.scalars: dict[str, ti.Field] = {}
         self._scalar_defaults: dict[str, float] = {}
+        # the scatters' parcel blocks and the x-slabs each owns, cut at each sort
+        self.partition = SlabPartition(
+            self.grid_shape, cap, runtime.scatter_blocks() if cap >= PARTITION_MIN_PARCELS else 1)
 
     def register_scalar(self, name: str, default: float = 0.0, dtype=f32):
         """A per-parcel field owned by an effect (f32, or f64 where a step's change is below
@@ -163,11 +175,13 @@ class ParcelStore:
             fld.from_numpy(full)
         self.n = n
         self.update_cells()
+        self.partition.update(self.cell, n)
 
     def memory_bytes(self) -> int:
         wide = sum(1 for f in self.scalars.values() if f.dtype == f64)
         return self.capacity * (112 + 4 * len(self.scalars) + 4 * wide
-                                + (12 if self.density_f64 else 0) + (8 if wide and not self.density_f64 else 0))
+                                + (12 if self.density_f64 else 0) + (8 if wide and not self.density_f64 else 0)
+                                + (1 if self.partition.on else 0))
 
     # ------------------------------------------------------------------ kernels
     @ti.func
@@ -240,6 +254,7 @@ class ParcelStore:
         self._gather(self.rho, self._tmp_s64 if self.density_f64 else self._tmp_s32, m)
         self.n = m
         self._update_cells(m)
+        self.partition.update(self.cell, m)
 
     @ti.kernel
     def total_mass(self, n: ti.i32) -> ti.f64:
@@ -259,5 +274,4 @@ class ParcelStore:
         cell, so that the next deposits sum in the same order and a run repeats bit for bit
         (on several threads the order within a cell depended on the threads' timing). On the
         GPU the order within a cell stays arbitrary."""
-        from .. import runtime
         return runtime.serial_scatter()

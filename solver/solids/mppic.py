@@ -105,16 +105,19 @@ class MPPIC(PackingCorrection):
         mats = scene.materials
         self.sphericity = float(mats[0].sphericity) if mats else 1.0
         self.tau = ti.field(f64, shape=gas.shape)
-        self.removed_mass = ti.field(f64, shape=())
-        self.removed_count = ti.field(ti.i32, shape=())
+        # the step's sums over parcels that the packing correction's scatter makes per block
+        # of parcels (``Interphase.scatter``: one entry per thread there, read as their sum)
+        blocks = parcels.partition.blocks
+        self.removed_mass = ti.field(f64, shape=blocks)
+        self.removed_count = ti.field(ti.i32, shape=blocks)
         self.max_speed = ti.field(f64, shape=())
         self.max_travel = ti.field(f64, shape=())
         self.nonfinite = ti.field(ti.i32, shape=())
         # momentum given to the solids (N s, f64, summed until ``take_impulses``) by the walls
         # (bounces) and by the stress (the packing correction's velocity change, or Snider's):
         # with drag, the pressure-gradient force and gravity, the solids' momentum balance
-        self.wall_impulse = ti.Vector.field(3, f64, shape=())
-        self.stress_impulse = ti.Vector.field(3, f64, shape=())
+        self.wall_impulse = ti.Vector.field(3, f64, shape=blocks)
+        self.stress_impulse = ti.Vector.field(3, f64, shape=blocks)
         # the reaction of the packing correction's stops (``solver.solids.recoil``)
         self.reaction = StopReaction(gas, interphase, self.wall_impulse, self.stress_impulse) if self.implicit else None
         # what the corrected parcels still overpack, relieved on the parcels (``solver.solids.close_pack``)
@@ -178,14 +181,14 @@ class MPPIC(PackingCorrection):
         return x, v, left
 
     @ti.func
-    def _land(self, p, x, v, left):
-        """Parcel p after a move: removed and counted if it ``left`` through an outlet, else
-        at x with velocity v in its new cell."""
+    def _land(self, p, x, v, left, slot):
+        """Parcel p after a move: removed and counted (in entry ``slot``) if it ``left``
+        through an outlet, else at x with velocity v in its new cell."""
         pc = self.pc
         if left == 1:
             pc.cell[p] = -1
-            self.removed_mass[None] += self._mass(p)
-            self.removed_count[None] += 1
+            self.removed_mass[slot] += self._mass(p)
+            self.removed_count[slot] += 1
         else:
             pc.x[p] = x
             pc.v[p] = ti.cast(v, f32)
@@ -287,7 +290,7 @@ class MPPIC(PackingCorrection):
                             dsn[a] = corr
                         if dsn.norm() > 0.0:
                             m_p = self._mass(p)
-                            self.stress_impulse[None] += m_p * ti.cast(dsn, f64)
+                            self.stress_impulse[0] += m_p * ti.cast(dsn, f64)
                 # collision damping and return to isotropy
                 if ti.static(self.damping):
                     cnt = ip.count[own]
@@ -336,8 +339,8 @@ class MPPIC(PackingCorrection):
                 pc.scratch_s[p] = self._reflected_bits(ti.cast(0.0, f32), vt, vw)
                 if left == 0 and (vw - vt).norm() > 0.0:
                     m_p = self._mass(p)
-                    self.wall_impulse[None] += m_p * ti.cast(vw - vt, f64)
-                self._land(p, xw, vw, left)
+                    self.wall_impulse[0] += m_p * ti.cast(vw - vt, f64)
+                self._land(p, xw, vw, left, 0)
                 if left == 0:
                     sp = ti.cast(vw.norm(), f64)
                     ti.atomic_max(self.max_speed[None], sp)
@@ -353,8 +356,8 @@ class MPPIC(PackingCorrection):
 
     def take_impulses(self):
         """(wall, stress) momentum given to the solids since the last call, N s (3-vectors)."""
-        w = self.wall_impulse.to_numpy().astype(float)
-        st = self.stress_impulse.to_numpy().astype(float)
+        w = self.wall_impulse.to_numpy().astype(float).sum(axis=0)
+        st = self.stress_impulse.to_numpy().astype(float).sum(axis=0)
         self.wall_impulse.fill(0.0)
         self.stress_impulse.fill(0.0)
         return w, st

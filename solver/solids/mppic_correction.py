@@ -42,6 +42,13 @@ class PackingCorrection:
         has room (``_spread_where_room``). Each stop's reaction is owed to
         the cell ahead (``StopReaction.owe``) and handed out by ``StopReaction.hand_out``
         after the close-pack projection and ``_keep_realised_velocity``."""
+        # its sums into cells (stops, masses) feed the next kernels, and f64 atomics add in
+        # varying order: the parcels of a cell on one thread (``Interphase.scatter``), so that
+        # a run repeats on the same thread count; the stops write the neighbour cells too
+        self.ip.scatter(n, self._correct_one, 1, dt)
+
+    @ti.func
+    def _correct_one(self, p, slot, plain: ti.template(), dt):
         pc = self.pc
         ip = self.ip
         ecorr = ti.cast(self.e_corr, f32)
@@ -51,69 +58,64 @@ class PackingCorrection:
         relief_margin = ti.cast(RELIEF_MARGIN, f32)
         zero = ti.cast(0.0, f32)
         inv_dt = ti.cast(1.0 / dt, f32)
-        # its sums into cells (stops, masses) feed the next kernels, and f64 atomics add in
-        # varying order: on one thread wherever the deposits are, so that a run repeats there
-        ti.loop_config(serialize=self.ip.serial_scatter)
-        for p in range(n):
-            if pc.cell[p] >= 0:
-                x = pc.x[p]
-                v = pc.v[p]
-                own = ip.own_cell(x)
-                uc = ti.Vector([0.0, 0.0, 0.0], dt=f32)
-                for a in ti.static(range(3)):
-                    uc[a] = ip.interp_face_field(self.packing.uc[a], a, x, own, ti.cast(0.0, f32))
-                # overpacked: the parcel's own cell or the fraction interpolated to it (an
-                # isolated dense cell interpolates below close pack at most of its parcels)
-                es_p = ti.cast(ti.max(ip.interp_cell(ip.eps_s, x, own), ip.eps_s[own]), f32)
-                push = ti.cast(0.0, f32)
-                # relief only beyond a margin over close pack: a packed bed sits at close pack,
-                # and relieving its flicker of a few thousandths would shuffle its parcels
-                if es_p > eps_cp + relief_margin:
-                    push = relief_speed * (es_p - eps_cp - relief_margin) / es_p
-                # the parcel's contact partners: the mean velocity of its (predicted) cell; it
-                # bounces on its approach relative to them, so a block that lands, or a packed
-                # bed that gravity pulls on each step, stops without a bounce
-                ub = ti.Vector([0.0, 0.0, 0.0], dt=f32)
-                if ip.pred_vol[own] > 0.0:
-                    ub = ti.cast(ip.pred_vol_v[own] / ip.pred_vol[own], f32)
-                vn = v
-                relief = ti.Vector([0.0, 0.0, 0.0], dt=f32)
-                for a in ti.static(range(3)):
-                    if uc[a] * v[a] < 0.0:
-                        if v[a] > 0.0:
-                            vn[a] = ti.max(v[a] + uc[a], -ecorr * ti.max(v[a] - ub[a], zero))
-                        else:
-                            vn[a] = ti.min(v[a] + uc[a], -ecorr * ti.min(v[a] - ub[a], zero))
-                    # what the velocity change leaves of the correction (same sign as uc): a
-                    # parcel at rest in an overpacked cell is relieved whichever way it drifts
-                    relief[a] = ti.min(ti.max(uc[a] - (vn[a] - v[a]), -push), push)
-                # the relief of an overpacked state moves parcels but gives them no speed: a
-                # position error turned into velocity would throw parcels out of the bed
-                dx = ti.cast(vn - v + relief, f64) * dt
-                # a cluster smaller than its cell: the grid's correction, linear across the
-                # cell, hardly moves the parcels near the cell's middle, so the cluster would
-                # stay overpacked; the parcels of an overpacked cell move apart about their
-                # centroid (the cell's solids keep their centre of mass: no net push)
-                es_o = ip.eps_s[own]
-                if es_o > self.eps_cp + RELIEF_MARGIN and ip.pred_vol[own] > 0.0:
-                    lam = ti.min(DISPERSAL_RATE * (es_o - self.eps_cp - RELIEF_MARGIN) / self.eps_cp, DISPERSAL_MAX)
-                    cen = ip.pred_vol_x[own] / ip.pred_vol[own]
-                    dx += self._spread_where_room(x, dx, lam * (x - cen), own)
-                # at most one face crossed per axis (the wall and outlet logic's premise)
-                for a in ti.static(range(3)):
-                    dx[a] = ti.min(ti.max(dx[a], -0.9 * self.g.h[a]), 0.9 * self.g.h[a])
-                if dx.norm() > 0.0:
-                    xw, vw, left = self._move_with_walls(x, x + dx, vn)
-                    if left == 0:
-                        m_p = self._mass(p)
-                        self.reaction.owe_stops(own, v, vn, m_p)
-                        if (vw - vn).norm() > 0.0:
-                            self.wall_impulse[None] += m_p * ti.cast(vw - vn, f64)
-                    self._land(p, xw, vw, left)
-                    if left == 0:
-                        pc.acc[p], pc.scratch_v[p] = self._predicted_acc(pc.acc[p], pc.scratch_v[p],
-                                                                         (ti.cast(vw, f32) - v) * inv_dt)
-                        pc.scratch_s[p] = self._reflected_bits(pc.scratch_s[p], vn, vw)
+        x = pc.x[p]
+        v = pc.v[p]
+        own = ip.own_cell(x)
+        uc = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+        for a in ti.static(range(3)):
+            uc[a] = ip.interp_face_field(self.packing.uc[a], a, x, own, ti.cast(0.0, f32))
+        # overpacked: the parcel's own cell or the fraction interpolated to it (an
+        # isolated dense cell interpolates below close pack at most of its parcels)
+        es_p = ti.cast(ti.max(ip.interp_cell(ip.eps_s, x, own), ip.eps_s[own]), f32)
+        push = ti.cast(0.0, f32)
+        # relief only beyond a margin over close pack: a packed bed sits at close pack,
+        # and relieving its flicker of a few thousandths would shuffle its parcels
+        if es_p > eps_cp + relief_margin:
+            push = relief_speed * (es_p - eps_cp - relief_margin) / es_p
+        # the parcel's contact partners: the mean velocity of its (predicted) cell; it
+        # bounces on its approach relative to them, so a block that lands, or a packed
+        # bed that gravity pulls on each step, stops without a bounce
+        ub = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+        if ip.pred_vol[own] > 0.0:
+            ub = ti.cast(ip.pred_vol_v[own] / ip.pred_vol[own], f32)
+        vn = v
+        relief = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+        for a in ti.static(range(3)):
+            if uc[a] * v[a] < 0.0:
+                if v[a] > 0.0:
+                    vn[a] = ti.max(v[a] + uc[a], -ecorr * ti.max(v[a] - ub[a], zero))
+                else:
+                    vn[a] = ti.min(v[a] + uc[a], -ecorr * ti.min(v[a] - ub[a], zero))
+            # what the velocity change leaves of the correction (same sign as uc): a
+            # parcel at rest in an overpacked cell is relieved whichever way it drifts
+            relief[a] = ti.min(ti.max(uc[a] - (vn[a] - v[a]), -push), push)
+        # the relief of an overpacked state moves parcels but gives them no speed: a
+        # position error turned into velocity would throw parcels out of the bed
+        dx = ti.cast(vn - v + relief, f64) * dt
+        # a cluster smaller than its cell: the grid's correction, linear across the
+        # cell, hardly moves the parcels near the cell's middle, so the cluster would
+        # stay overpacked; the parcels of an overpacked cell move apart about their
+        # centroid (the cell's solids keep their centre of mass: no net push)
+        es_o = ip.eps_s[own]
+        if es_o > self.eps_cp + RELIEF_MARGIN and ip.pred_vol[own] > 0.0:
+            lam = ti.min(DISPERSAL_RATE * (es_o - self.eps_cp - RELIEF_MARGIN) / self.eps_cp, DISPERSAL_MAX)
+            cen = ip.pred_vol_x[own] / ip.pred_vol[own]
+            dx += self._spread_where_room(x, dx, lam * (x - cen), own)
+        # at most one face crossed per axis (the wall and outlet logic's premise)
+        for a in ti.static(range(3)):
+            dx[a] = ti.min(ti.max(dx[a], -0.9 * self.g.h[a]), 0.9 * self.g.h[a])
+        if dx.norm() > 0.0:
+            xw, vw, left = self._move_with_walls(x, x + dx, vn)
+            if left == 0:
+                m_p = self._mass(p)
+                self.reaction.owe_stops(own, v, vn, m_p, slot)
+                if (vw - vn).norm() > 0.0:
+                    self.wall_impulse[slot] += m_p * ti.cast(vw - vn, f64)
+            self._land(p, xw, vw, left, slot)
+            if left == 0:
+                pc.acc[p], pc.scratch_v[p] = self._predicted_acc(pc.acc[p], pc.scratch_v[p],
+                                                                 (ti.cast(vw, f32) - v) * inv_dt)
+                pc.scratch_s[p] = self._reflected_bits(pc.scratch_s[p], vn, vw)
 
     @ti.func
     def _reflected_bits(self, bits, v_before, v_after):
@@ -143,44 +145,45 @@ class PackingCorrection:
         reaction, which passes on to the wall), as a parcel the correction stopped does:
         otherwise a packed bed's layer at the distributor, which the walls rather than the
         correction stop, took a share of the weight above it as velocity each step. Then the
-        solids mass of each cell, where the parcels end (one thread where the deposits are:
-        these sums feed the reaction's hand-out, and a run repeats there)."""
+        solids mass of each cell, where the parcels end (the parcels of a cell on one thread,
+        ``Interphase.scatter``: these sums feed the reaction's hand-out, and a run repeats)."""
+        self.ip.scatter(n, self._keep_realised_one, 1, dt)
+
+    @ti.func
+    def _keep_realised_one(self, p, slot, plain: ti.template(), dt):
         pc = self.pc
         ip = self.ip
         g = self.g
         inv_dt = 1.0 / dt
         zero = ti.cast(0.0, f32)
-        ti.loop_config(serialize=self.ip.serial_scatter)
-        for p in range(n):
-            if pc.cell[p] >= 0:
-                own = ip.own_cell(pc.x[p])
-                m_p = self._mass(p)
-                v = pc.v[p]
-                vn = v
-                moved = pc.x[p] - pc.scratch_x[p]
-                bits = ti.cast(pc.scratch_s[p], ti.i32)
-                for a in ti.static(range(3)):
-                    if ti.static(g.periodic[a]):
-                        L = g.h[a] * g.shape[a]
-                        moved[a] -= L * ti.round(moved[a] / L)
-                    if (bits >> a) & 1 == 0:
-                        r = ti.cast(moved[a] * inv_dt, f32)
-                        if r * v[a] <= zero:
-                            vn[a] = zero
-                        elif ti.abs(v[a]) > 1.0001 * ti.abs(r):
-                            vn[a] = r
-                    elif v[a] != zero:
-                        # reflected: it was moving the other way
-                        if v[a] > zero:
-                            self.reaction.stopped[1][own][a] += m_p
-                        else:
-                            self.reaction.stopped[0][own][a] += m_p
-                if (vn - v).norm() > 0.0:
-                    self.reaction.owe_stops(own, v, vn, m_p)
-                    pc.v[p] = vn
-                    pc.acc[p], pc.scratch_v[p] = self._predicted_acc(pc.acc[p], pc.scratch_v[p],
-                                                                     (vn - v) * ti.cast(inv_dt, f32))
-                self.reaction.add_mass(own, m_p)
+        own = ip.own_cell(pc.x[p])
+        m_p = self._mass(p)
+        v = pc.v[p]
+        vn = v
+        moved = pc.x[p] - pc.scratch_x[p]
+        bits = ti.cast(pc.scratch_s[p], ti.i32)
+        for a in ti.static(range(3)):
+            if ti.static(g.periodic[a]):
+                L = g.h[a] * g.shape[a]
+                moved[a] -= L * ti.round(moved[a] / L)
+            if (bits >> a) & 1 == 0:
+                r = ti.cast(moved[a] * inv_dt, f32)
+                if r * v[a] <= zero:
+                    vn[a] = zero
+                elif ti.abs(v[a]) > 1.0001 * ti.abs(r):
+                    vn[a] = r
+            elif v[a] != zero:
+                # reflected: it was moving the other way
+                if v[a] > zero:
+                    self.reaction.stopped[1][own][a] += m_p
+                else:
+                    self.reaction.stopped[0][own][a] += m_p
+        if (vn - v).norm() > 0.0:
+            self.reaction.owe_stops(own, v, vn, m_p, slot)
+            pc.v[p] = vn
+            pc.acc[p], pc.scratch_v[p] = self._predicted_acc(pc.acc[p], pc.scratch_v[p],
+                                                             (vn - v) * ti.cast(inv_dt, f32))
+        self.reaction.add_mass(own, m_p)
 
     @ti.func
     def _spread_where_room(self, x, dx, spread, own):

@@ -44,11 +44,12 @@ class StopReaction:
             f.fill(0.0)
 
     @ti.func
-    def owe(self, own, a: ti.template(), k: ti.template(), j, m_p):
+    def owe(self, own, a: ti.template(), k: ti.template(), j, m_p, slot):
         """A parcel of cell ``own`` moving along axis a (k = 0: up the axis, 1: down) was given
         momentum j (N s) by a stop: the reaction -j is owed to the cell ahead (a wall ahead
-        takes it at once)."""
-        self.stress_impulse[None][a] += j
+        takes it at once). The momentum sums go to entry ``slot`` (the scatter's block:
+        ``Interphase.scatter``)."""
+        self.stress_impulse[slot][a] += j
         self.stopped[k][own][a] += m_p
         ea = ti.Vector([0, 0, 0])
         ea[a] = 1 if ti.static(k == 0) else -1
@@ -57,20 +58,20 @@ class StopReaction:
             self.recoil[k][Nw][a] -= j
             self.incoming[k][Nw][a] += m_p
         else:
-            self.wall_impulse[None][a] += j
-            self.stress_impulse[None][a] -= j
+            self.wall_impulse[slot][a] += j
+            self.stress_impulse[slot][a] -= j
 
     @ti.func
-    def owe_stops(self, own, v, vn, m_p):
+    def owe_stops(self, own, v, vn, m_p, slot):
         """A parcel of mass m_p in cell ``own`` whose velocity a stop changed from v to vn: on
         each axis it changed, the change is owed (``owe``) in the direction v was moving."""
         for a in ti.static(range(3)):
             if vn[a] != v[a]:
                 j = m_p * ti.cast(vn[a] - v[a], f64)
                 if v[a] > 0.0:
-                    self.owe(own, a, 0, j, m_p)
+                    self.owe(own, a, 0, j, m_p, slot)
                 else:
-                    self.owe(own, a, 1, j, m_p)
+                    self.owe(own, a, 1, j, m_p, slot)
 
     @ti.func
     def add_mass(self, c, m_p):
@@ -99,8 +100,8 @@ class StopReaction:
                     q = n_a - 1 - q
                 I = self._line_cell(a, i, j, q)
                 if g.fluid[I] == 0:
-                    self.wall_impulse[None][a] -= R
-                    self.stress_impulse[None][a] += R
+                    self.wall_impulse[0][a] -= R
+                    self.stress_impulse[0][a] += R
                     R = 0.0
                     S = 0.0
                 if step < n_a:
@@ -114,15 +115,15 @@ class StopReaction:
                         blocked = ti.min(self.stopped[k][I][a] / M, 1.0)
                         take = (1.0 - blocked) * ti.min(1.0, M / ti.max(S, 1e-300))
                     self.taken[I][a] += take * R
-                    self.stress_impulse[None][a] += take * R
+                    self.stress_impulse[0][a] += take * R
                     R *= 1.0 - take
                     S *= 1.0 - take
                     nxt = I
                     nxt[a] += 1 if ti.static(k == 0) else -1
                     _, nb_in = g.wrap_cell(nxt)
                     if not nb_in:
-                        self.wall_impulse[None][a] -= R
-                        self.stress_impulse[None][a] += R
+                        self.wall_impulse[0][a] -= R
+                        self.stress_impulse[0][a] += R
                         R = 0.0
                         S = 0.0
             if ti.static(g.periodic[a]):
@@ -137,7 +138,7 @@ class StopReaction:
                             I = self._line_cell(a, i, j, q)
                             share = R * self.cell_mass[I] / Ml
                             self.taken[I][a] += share
-                            self.stress_impulse[None][a] += share
+                            self.stress_impulse[0][a] += share
 
     @ti.func
     def _line_cell(self, a: ti.template(), i, j, q):

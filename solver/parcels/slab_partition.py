@@ -1,0 +1,97 @@
+"""Race-free parcel-to-grid scatters on a CPU with a few threads: parcel blocks that own slabs.
+
+A scatter (a deposit: each parcel adds to the cells of its stencil) on several threads needs
+atomic adds, and on the CPU an f64 atomic add is a compare-and-swap loop, slower than one
+thread's plain adds on the 2-core machines this tool targets (``runtime.serial_scatter``).
+Parcels are sorted by cell (``ParcelStore.compact_and_sort``; the linear cell index runs
+fastest along z, slowest along x), so after a sort the parcels of each slab of x-cells are
+contiguous. The partition cuts the parcel index range into ``blocks`` blocks at slab starts
+of about equal parcel counts; block b owns the slabs ``[i_start[b], i_start[b+1])``:
+
+* first pass, one thread per block: a parcel of block b whose scatter touches only cells of
+  b's slabs adds there with plain adds (``owns``); no other thread writes those cells in
+  this pass;
+* second pass, one thread: every other parcel (its stencil crosses a slab boundary, a
+  periodic axis wraps it, it moved out of its block's slabs since the sort, or it was added
+  after the sort), in index order. The first pass marks these (``deferred``, 1 byte a
+  parcel), since a body may move its parcel (the packing correction does).
+
+Each cell's sum is then made in an order fixed by the parcels' state (a block's parcels in
+index order, then the second pass's): a run repeats bit for bit on the same thread count,
+as the one-thread scatter did. The partition is only an ordering: any state (unsorted,
+loaded, grown) scatters correctly, the sort only keeps the second pass small (a slab of
+parcels per block boundary). With one block (one thread, or a GPU, whose atomics are fast)
+the kernels keep their single loop (``on`` is False).
+"""
+import numpy as np
+import taichi as ti
+
+
+@ti.data_oriented
+class SlabPartition:
+    def __init__(self, grid_shape, capacity: int, blocks: int):
+        self.nx = int(grid_shape[0])
+        self.slab_cells = int(grid_shape[1]) * int(grid_shape[2])
+        # a block needs slabs of its own beyond the two a boundary stencil touches
+        self.blocks = int(blocks) if int(blocks) > 1 and self.nx >= 4 * int(blocks) else 1
+        self.on = self.blocks > 1
+        B = self.blocks
+        self.p_start = ti.field(ti.i32, shape=B + 1)
+        self.i_start = ti.field(ti.i32, shape=B + 1)
+        self._slab_first = ti.field(ti.i32, shape=self.nx + 1)
+        # 1 where the first pass left a parcel to the second (reset there)
+        self.deferred = ti.field(ti.u8, shape=int(capacity) if self.on else 1)
+        self._big = np.iinfo(np.int32).max
+        self.reset()
+
+    def reset(self):
+        """One block holding every parcel and every slab (until the next ``update``)."""
+        B = self.blocks
+        self.p_start.from_numpy(np.array([0] + [self._big] * B, dtype=np.int32))
+        self.i_start.from_numpy(np.array([0] + [self.nx] * B, dtype=np.int32))
+
+    @ti.kernel
+    def _first_of_slabs(self, cell: ti.template(), n: ti.i32):
+        for i in self._slab_first:
+            self._slab_first[i] = n
+        for p in range(n):
+            c = cell[p]
+            if c >= 0:
+                ti.atomic_min(self._slab_first[c // self.slab_cells], p)
+
+    def update(self, cell, n: int):
+        """Cut the ``n`` parcels (sorted by ``cell``) into blocks of about equal counts at slab
+        starts; no block gets fewer than two slabs or an empty parcel range where another
+        choice exists, else the partition falls back to one block."""
+        if not self.on:
+            return
+        if n <= 0:
+            self.reset()
+            return
+        self._first_of_slabs(cell, n)
+        first = self._slab_first.to_numpy()
+        # a slab holding no parcel starts where the next one does (first is then monotone)
+        first = np.minimum.accumulate(first[::-1])[::-1]
+        B = self.blocks
+        cuts = [0]
+        for b in range(1, B):
+            i = int(np.searchsorted(first, b * n / B))
+            i = min(max(i, cuts[-1] + 2), self.nx - 2 * (B - b))
+            cuts.append(i)
+        cuts.append(self.nx)
+        if any(cuts[b + 1] - cuts[b] < 2 for b in range(B)):
+            self.reset()
+            return
+        p = [0] + [int(first[i]) for i in cuts[1:-1]] + [self._big]
+        self.i_start.from_numpy(np.array(cuts, dtype=np.int32))
+        self.p_start.from_numpy(np.array(p, dtype=np.int32))
+
+    @ti.func
+    def block_range(self, b, n):
+        """Parcel index range [lo, hi) of block b among n parcels."""
+        return ti.min(self.p_start[b], n), ti.min(self.p_start[b + 1], n)
+
+    @ti.func
+    def owns(self, b, i_lo, i_hi):
+        """Whether block b owns every slab from i_lo to i_hi (unwrapped x indices)."""
+        return i_lo >= self.i_start[b] and i_hi < self.i_start[b + 1]

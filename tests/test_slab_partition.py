@@ -1,0 +1,107 @@
+"""The scatters' slab partition (``solver.parcels.slab_partition``, ``Interphase.scatter``):
+blocks of parcels, a thread each, that own x-slabs of the grid deposit what one thread
+deposits, each parcel once, sorted or not, and a step under the partition repeats bit for
+bit."""
+import os
+
+import numpy as np
+import pytest
+
+from reactor_designer.bench import bubbling_box_scene
+
+SHARES_ONE_MODEL = True
+SUMS = ("eps_s", "k_cell", "k_us_cell", "s_vol", "s_vol_v", "s_vol_v2", "s_wd3", "count")
+DT = 5e-4
+
+
+@pytest.fixture(scope="module")
+def model():
+    from solver.model import Model
+    old = os.environ.get("REACTOR_DESIGNER_SCATTER_BLOCKS")
+    os.environ["REACTOR_DESIGNER_SCATTER_BLOCKS"] = "2"   # two blocks on any thread count
+    try:
+        m = Model(bubbling_box_scene(8000, parcels_per_cell=4.0))
+    finally:
+        if old is None:
+            del os.environ["REACTOR_DESIGNER_SCATTER_BLOCKS"]
+        else:
+            os.environ["REACTOR_DESIGNER_SCATTER_BLOCKS"] = old
+    m.initialize()
+    for _ in range(5):
+        m.step(DT)
+    return m
+
+
+def _sums(m):
+    m.interphase.deposit(DT)
+    return {k: getattr(m.interphase, k).to_numpy().copy() for k in SUMS}
+
+
+def _volumes(pc):
+    d = pc.d.to_numpy()[: pc.n].astype(float)
+    return pc.w.to_numpy()[: pc.n].astype(float) * np.pi / 6.0 * d ** 3
+
+
+def _assert_same_sums(a, b):
+    for k in SUMS:
+        scale = np.abs(b[k]).max()
+        np.testing.assert_allclose(a[k], b[k], rtol=0, atol=1e-12 * scale, err_msg=k)
+
+
+def test_partitioned_deposit_is_the_one_thread_deposit_each_parcel_once(model):
+    pc = model.parcels
+    part = pc.partition
+    n = pc.n
+    starts = part.p_start.to_numpy()
+    assert part.on and 0 < starts[1] < n          # two blocks, neither empty
+    split = _sums(model)
+    assert int(split["count"].sum()) == n
+    vol = _volumes(pc).sum()
+    assert split["s_vol"].sum() == pytest.approx(vol, rel=1e-12)
+    assert split["eps_s"].sum() * model.scene.grid.cell_volume == pytest.approx(vol, rel=1e-12)
+    assert not part.deferred.to_numpy()[:n].any()  # the second pass leaves no mark behind
+    part.reset()                                   # one block: every parcel on one thread
+    try:
+        one = _sums(model)
+    finally:
+        part.update(pc.cell, n)
+    _assert_same_sums(split, one)
+
+
+def test_partition_of_unsorted_parcels_deposits_each_parcel_once(model):
+    pc = model.parcels
+    sorted_state = pc.to_numpy()
+    ref = _sums(model)
+    perm = np.random.default_rng(3).permutation(pc.n)
+    pc.from_numpy({k: v[perm] for k, v in sorted_state.items()})
+    try:
+        shuffled = _sums(model)
+    finally:
+        pc.from_numpy(sorted_state)
+    assert int(shuffled["count"].sum()) == pc.n
+    _assert_same_sums(shuffled, ref)
+
+
+def test_step_under_the_partition_repeats_bit_for_bit_and_is_the_one_thread_step(model):
+    pc = model.parcels
+    st = model.state()
+
+    def step(one_block=False):
+        model.load_state(st)
+        if one_block:
+            pc.partition.reset()
+        model.step(DT)
+        return pc.x.to_numpy()[: pc.n].copy(), model.gas.p.to_numpy().copy()
+
+    x1, p1 = step()
+    x2, p2 = step()
+    np.testing.assert_array_equal(x1, x2)
+    np.testing.assert_array_equal(p1, p2)
+    x3, p3 = step(one_block=True)
+    model.load_state(st)
+    # the same step up to the order of its sums: positions to well under a micrometre (a
+    # parcel at one of the correction's thresholds may take the other branch), the pressure
+    # to the solver's tolerance
+    moved = np.abs(x1 - x3).max(axis=1)
+    assert np.quantile(moved, 0.999) < 1e-9
+    assert np.abs(p1 - p3).max() < 1e-6 * np.abs(p3 - p3.min()).max()
