@@ -60,6 +60,7 @@ from . import runtime
 from .grid import INLET, INTERIOR, OUTLET
 
 f32, f64 = ti.f32, ti.f64
+SPREAD = 1024
 
 
 @ti.data_oriented
@@ -271,8 +272,12 @@ class Interphase:
         pc = self.pc
         part = self.part
         if ti.static(part.on):
-            ti.loop_config(block_dim=1)
-            for b in range(part.blocks):
+            # Taichi's CPU backend runs a loop of a few outer iterations on one thread: the
+            # blocks are spread over a loop of SPREAD iterations, the others empty
+            for t in range(SPREAD):
+                if t % (SPREAD // part.blocks) != 0 or t // (SPREAD // part.blocks) >= part.blocks:
+                    continue
+                b = t // (SPREAD // part.blocks)
                 lo, hi = part.block_range(b, n)
                 for p in range(lo, hi):
                     if pc.cell[p] >= 0:
