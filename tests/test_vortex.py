@@ -158,11 +158,13 @@ def test_flux_form_convection_keeps_the_angular_momentum_of_a_closed_stair_stepp
     assert abs(conv + walls) < 1e-9 * scale, (conv, walls)
 
 
-def test_vortex_chamber_ledger_holds_its_discrete_terms(taichi_cpu):
+def test_vortex_chamber_ledger_holds_its_discrete_terms(fresh_taichi):
     """The torque ledger adds up: the source's, the convection's, the viscous, drag and
     pressure torques integrated over the steps equal the gas's angular momentum (from rest)
     within 2 % of what the jets brought (the terms are taken at the end of each step, the
-    predictor took them at its start)."""
+    predictor took them at its start). From a fresh Taichi: after the short test before it
+    (not finalised) the field layout differed and its kernels were compiled again each run
+    (187 s against 25 s)."""
     plant, m = _chamber()
     dt = 2e-5
     while m.time_s < 2e-3 - 1e-12:
