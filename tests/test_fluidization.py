@@ -132,6 +132,24 @@ def test_fluidized_branch_is_flat_at_the_bed_weight_within_3_percent(tmp_path):
     assert res["ergun_ratio"] == pytest.approx(1.0, abs=0.10)
 
 
+@pytest.mark.slow
+def test_alumina_fluidized_branch_is_flat_at_the_bed_weight_within_3_percent_under_mppic(tmp_path):
+    """The alumina bed of physics.md 6d (84 um, sphericity 0.679, 1.93 kg) under MP-PIC with
+    3 mm parcels (40 000) and 2 ms steps, the six default velocities held 2 s each: the
+    fluidized plateau within 3 % of the weight per area, the packed points on Ergun (at the
+    bed's own voidage, phi d_32) within 10 %, u_mf within 25 % of Ergun's."""
+    out = tmp_path / "curve"
+    p = subprocess.run([sys.executable, "-m", "reactor_designer", "fluidization-curve", "alumina_bed",
+                        "--out", str(out), "--quiet", "--set", "physics.solids_model=mppic",
+                        "--set", "numerics.parcel_diameter=3 mm", "--set", "numerics.dt_max=2 ms"],
+                       capture_output=True, text=True, timeout=10800)
+    assert p.returncode == 0, p.stderr[-3000:]
+    res = json.loads((out / "summary.json").read_text())
+    assert res["plateau_to_weight"] == pytest.approx(1.0, abs=0.03)
+    assert res["ergun_ratio"] == pytest.approx(1.0, abs=0.10)
+    assert res["u_mf_m_s"] == pytest.approx(res["ergun_u_mf_m_s"], rel=0.25)
+
+
 def test_a_branch_of_one_point_is_warned_about():
     """All but one point above u_mf: the fixed-bed line rests on one point, and the summary says so."""
     from reactor_designer.fluidization import _warnings
