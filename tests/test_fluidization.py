@@ -41,6 +41,20 @@ def test_sauter_diameter_of_two_sizes():
     assert sauter_diameter([100e-6, 300e-6], [0.5, 0.5]) == pytest.approx(150e-6)
 
 
+def test_alumina_size_distribution_has_the_sauter_mean_of_fluids_lognormal():
+    """The alumina plant's lognormal by mass (d50 84.06 um, gsd 1.3) in its 7 bins has the
+    Sauter mean of the continuous distribution, ``fluids.particle_size_distribution.
+    PSDLognormal(...).mean_size(3, 2)`` = d50 exp(-ln(gsd)^2 / 2) = 81.2 um, within 0.5 %
+    (measured +0.19 %: the bins' truncation of the tails)."""
+    import reactor_designer as rd
+    from fluids.particle_size_distribution import PSDLognormal
+    mat = rd.build_scene(rd.load_plant("alumina_bed")).materials[0]
+    assert len(mat.diameters_m) == 7
+    ours = sauter_diameter(mat.diameters_m, mat.mass_fractions)
+    theirs = PSDLognormal(d_characteristic=84.06e-6, s=math.log(1.3), order=3).mean_size(3, 2)
+    assert ours == pytest.approx(theirs, rel=0.005)
+
+
 def test_two_branch_fit_finds_the_intersection_of_a_known_curve():
     """Points on 1.1 x an Ergun-shaped line (a u + b u^2) below the plateau and on the plateau
     above: the fit returns c = 1.1, the plateau, and u_mf where they cross."""
