@@ -164,7 +164,7 @@ def test_vortex_chamber_ledger_holds_its_discrete_terms(fresh_taichi):
     within 2 % of what the jets brought (the terms are taken at the end of each step, the
     predictor took them at its start). From a fresh Taichi: after the short test before it
     (not finalised) the field layout differed and its kernels were compiled again each run
-    (187 s against 25 s)."""
+    (187 s against 31 s)."""
     plant, m = _chamber()
     dt = 2e-5
     while m.time_s < 2e-3 - 1e-12:
