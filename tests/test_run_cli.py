@@ -198,6 +198,8 @@ def test_report_recomputes_the_same_summary(base_run, tmp_path):
     (["run", "no_such_plant", "--quiet"], "no_such_plant"),
     (["run", "demo", "--set", "materials.glass_beads.size.mono=-1 mm", "--quiet"], "materials.glass_beads"),
     (["run", "demo", "--end-time", "-1", "--quiet"], "--end-time"),
+    (["run", "demo", "--end-time", "half an hour", "--quiet"], "--end-time"),
+    (["run", "demo", "--end-time", "2 m", "--quiet"], "--end-time"),         # a length, not a time
     (["run", "demo", "--arch", "tpu", "--quiet"], "--arch"),
     (["run", "demo", "--resume", "--quiet"], "--resume"),
     (["run", "demo", "--init-from", "/nonexistent/run", "--quiet"], "--init-from"),
@@ -259,8 +261,9 @@ def test_init_from_starts_at_time_zero_from_the_final_state(base_run, tmp_path):
 
 
 def test_end_time_before_the_averaging_window_averages_the_last_half(tmp_path):
+    """--end-time with its unit (60 ms) ends the run at 0.06 s, before the window: the last half."""
     out = tmp_path / "short"
-    p = run_tiny(out, "--end-time", "0.06")
+    p = run_tiny(out, "--end-time", "60 ms")
     assert "last half" in p.stderr
     s = load(out)
     assert s["averaging_window_s"] == [pytest.approx(0.03), pytest.approx(0.06)]

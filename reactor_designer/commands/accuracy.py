@@ -33,7 +33,7 @@ def _factors(items) -> dict:
 
 
 def register(app):
-    from ..cli import SET_HELP, fail, overrides_or_fail
+    from ..cli import SET_HELP, fail, overrides_or_fail, time_or_fail
 
     @app.command("accuracy")
     def accuracy_cmd(
@@ -50,7 +50,8 @@ def register(app):
         factors: Optional[List[str]] = typer.Option(None, "--factors", metavar="KNOB=F1,F2",
                                                     help="Coarsening factors of a knob (default parcels=2,4,8 "
                                                          "dt=2,4 cells=1.5,2). Repeatable."),
-        end_time: Optional[float] = typer.Option(None, "--end-time", help="Each rung's end time in s (default: the plant's)."),
+        end_time: Optional[str] = typer.Option(None, "--end-time", help="Each rung's end time: seconds (5) or with a "
+                                                                         "unit (\"500 ms\"); default: the plant's."),
         reference: Optional[Path] = typer.Option(None, "--reference", help="A stored reference (JSON) instead of running one; "
                                                           "'shipped': the one plants/references/ holds for the plant."),
         store_reference: Optional[Path] = typer.Option(None, "--store-reference",
@@ -66,6 +67,7 @@ def register(app):
         from ..accuracy import REFERENCE, AccuracyError, run_ladder
         from ..accuracy_report import write_reference
         overrides = overrides_or_fail(set_)
+        end_time = time_or_fail(end_time, "--end-time")
         if reference is not None and store_reference is not None:
             fail("--reference and --store-reference: a stored reference is read or written, not both")
         try:
@@ -93,7 +95,8 @@ def register(app):
         workers: Optional[int] = typer.Option(None, "--workers", help="With --study: cases at once, as `study "
                                                                       "--workers` (default: one per core)."),
         set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP, metavar="KEY=VALUE"),
-        end_time: Optional[float] = typer.Option(None, "--end-time", help="The run's end time in s (default: the plant's)."),
+        end_time: Optional[str] = typer.Option(None, "--end-time", help="The run's end time: seconds (5) or with a unit "
+                                                                         "(\"500 ms\"); default: the plant's."),
         calibration: Optional[float] = typer.Option(None, "--calibration",
                                                     help="Simulated seconds of the calibration (default: a tenth of "
                                                          "the end time, 2 to 20 output intervals)."),
@@ -111,6 +114,7 @@ def register(app):
                      "pictures; --set, --end-time, --threads and --no-pictures apply to a PLANT")
             _estimate_study(study, workers, calibration)
             return
+        end_time = time_or_fail(end_time, "--end-time")
         try:
             overrides = parse_set(set_ or [])
             e = estimate_run(plant, overrides, end_time_s=end_time, calibration_s=calibration, threads=threads,

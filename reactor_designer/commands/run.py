@@ -10,13 +10,14 @@ __all__ = ["register"]
 
 
 def register(app):
-    from ..cli import SET_HELP, fail, overrides_or_fail
+    from ..cli import SET_HELP, fail, overrides_or_fail, time_or_fail
 
     @app.command("run")
     def run_cmd(
         plant: str = typer.Argument(..., help="A plant name (see `list`) or a path to a plant file."),
         out: Path = typer.Option(..., "--out", help="Output folder (must be new or empty, unless --resume)."),
-        end_time: Optional[float] = typer.Option(None, "--end-time", help="Simulated end time in s (default: the plant's)."),
+        end_time: Optional[str] = typer.Option(None, "--end-time", help="Simulated end time: seconds (5) or with a unit "
+                                                                         "(\"500 ms\"); default: the plant's."),
         set_: Optional[List[str]] = typer.Option(None, "--set", help=SET_HELP, metavar="KEY=VALUE"),
         seed: Optional[int] = typer.Option(None, "--seed", help="Seed of the initial parcel placement (numerics.seed)."),
         replicates: int = typer.Option(1, "--replicates", help="Runs with seeds seed, seed+1, ... into DIR/replicate_k."),
@@ -36,6 +37,7 @@ def register(app):
         from ..export import headline_lines
         from ..runner import RunError, RunFailed, RunInterrupted, run_plant
         overrides = overrides_or_fail(set_)
+        end_time = time_or_fail(end_time, "--end-time")
         if forecast is not None and not (math.isfinite(forecast) and forecast > 0):
             fail(f"--forecast: {forecast!r} must be a positive number of wall seconds (estimate's wall_time_s)")
         t0 = time.perf_counter()
