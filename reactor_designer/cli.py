@@ -105,23 +105,20 @@ def quantities_or_fail(text: Optional[str], kind: str, option: str) -> Optional[
 
 def time_or_fail(text: Optional[str], option: str) -> Optional[float]:
     """A simulated time for a command-line option: a plain number of seconds (``5``) or a
-    time with its unit (``"500 ms"``, ``"2 min"``), in s; None for None. Anything else, or a
-    time that is not positive and finite, is printed with the option and exits 1."""
-    import math
+    time with its unit (``"500 ms"``, ``"2 min"``), in s; None for None. Anything else is
+    printed with the option and exits 1. (Whether the time is positive the run, the ladder
+    and the estimate check themselves, for their Python callers too.)"""
     from .units import UnitError, to_si
     if text is None:
         return None
     raw = str(text).strip()
     try:
-        value = float(raw)
+        return float(raw)
     except ValueError:
         try:
-            value = to_si(raw, "time")
+            return to_si(raw, "time")
         except UnitError as exc:
             fail(f"{option}: {raw!r} {exc} (give seconds, e.g. 5, or a time with its unit, e.g. \"500 ms\")")
-    if not (math.isfinite(value) and value > 0):
-        fail(f"{option}: {raw!r} must be a positive time (seconds, e.g. 5, or with a unit, e.g. \"500 ms\")")
-    return value
 
 
 def load_or_fail(plant: str, sets: Optional[List[str]] = None):
