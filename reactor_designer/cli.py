@@ -103,6 +103,24 @@ def quantities_or_fail(text: Optional[str], kind: str, option: str) -> Optional[
     return out
 
 
+def time_or_fail(text: Optional[str], option: str) -> Optional[float]:
+    """A simulated time for a command-line option: a plain number of seconds (``5``) or a
+    time with its unit (``"500 ms"``, ``"2 min"``), in s; None for None. Anything else is
+    printed with the option and exits 1. (Whether the time is positive the run, the ladder
+    and the estimate check themselves, for their Python callers too.)"""
+    from .units import UnitError, to_si
+    if text is None:
+        return None
+    raw = str(text).strip()
+    try:
+        return float(raw)
+    except ValueError:
+        try:
+            return to_si(raw, "time")
+        except UnitError as exc:
+            fail(f"{option}: {raw!r} {exc} (give seconds, e.g. 5, or a time with its unit, e.g. \"500 ms\")")
+
+
 def load_or_fail(plant: str, sets: Optional[List[str]] = None):
     """``load_plant`` for commands: on bad input print the problems and exit 1."""
     try:

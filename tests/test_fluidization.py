@@ -41,6 +41,20 @@ def test_sauter_diameter_of_two_sizes():
     assert sauter_diameter([100e-6, 300e-6], [0.5, 0.5]) == pytest.approx(150e-6)
 
 
+def test_alumina_size_distribution_has_the_sauter_mean_of_fluids_lognormal():
+    """The alumina plant's lognormal by mass (d50 84.06 um, gsd 1.3) in its 7 bins has the
+    Sauter mean of the continuous distribution, ``fluids.particle_size_distribution.
+    PSDLognormal(...).mean_size(3, 2)`` = d50 exp(-ln(gsd)^2 / 2) = 81.2 um, within 0.5 %
+    (measured +0.19 %: the bins' truncation of the tails)."""
+    import reactor_designer as rd
+    from fluids.particle_size_distribution import PSDLognormal
+    mat = rd.build_scene(rd.load_plant("alumina_bed")).materials[0]
+    assert len(mat.diameters_m) == 7
+    ours = sauter_diameter(mat.diameters_m, mat.mass_fractions)
+    theirs = PSDLognormal(d_characteristic=84.06e-6, s=math.log(1.3), order=3).mean_size(3, 2)
+    assert ours == pytest.approx(theirs, rel=0.005)
+
+
 def test_two_branch_fit_finds_the_intersection_of_a_known_curve():
     """Points on 1.1 x an Ergun-shaped line (a u + b u^2) below the plateau and on the plateau
     above: the fit returns c = 1.1, the plateau, and u_mf where they cross."""
@@ -130,6 +144,24 @@ def test_fluidized_branch_is_flat_at_the_bed_weight_within_3_percent(tmp_path):
     res = json.loads((out / "summary.json").read_text())
     assert res["plateau_to_weight"] == pytest.approx(1.0, abs=0.03)
     assert res["ergun_ratio"] == pytest.approx(1.0, abs=0.10)
+
+
+@pytest.mark.slow
+def test_alumina_fluidized_branch_is_flat_at_the_bed_weight_within_3_percent_under_mppic(tmp_path):
+    """The alumina bed of physics.md 6d (84 um, sphericity 0.679, 1.93 kg) under MP-PIC with
+    3 mm parcels (40 000) and 2 ms steps, the six default velocities held 2 s each: the
+    fluidized plateau within 3 % of the weight per area, the packed points on Ergun (at the
+    bed's own voidage, phi d_32) within 10 %, u_mf within 25 % of Ergun's."""
+    out = tmp_path / "curve"
+    p = subprocess.run([sys.executable, "-m", "reactor_designer", "fluidization-curve", "alumina_bed",
+                        "--out", str(out), "--quiet", "--set", "physics.solids_model=mppic",
+                        "--set", "numerics.parcel_diameter=3 mm", "--set", "numerics.dt_max=2 ms"],
+                       capture_output=True, text=True, timeout=10800)
+    assert p.returncode == 0, p.stderr[-3000:]
+    res = json.loads((out / "summary.json").read_text())
+    assert res["plateau_to_weight"] == pytest.approx(1.0, abs=0.03)
+    assert res["ergun_ratio"] == pytest.approx(1.0, abs=0.10)
+    assert res["u_mf_m_s"] == pytest.approx(res["ergun_u_mf_m_s"], rel=0.25)
 
 
 def test_a_branch_of_one_point_is_warned_about():
