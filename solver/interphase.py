@@ -60,7 +60,12 @@ from . import runtime
 from .grid import INLET, INTERIOR, OUTLET
 
 f32, f64 = ti.f32, ti.f64
-SPREAD = 1024
+# Taichi's CPU backend hands a parallel range-for to its threads in tasks of at least 512
+# iterations (codegen_cpu.cpp, ``cpu_block_dim_adaptive``, on by default: max(512, items /
+# (32 threads)), at most 1024; ``ti.loop_config(block_dim=...)`` does not override it): a loop
+# over 2 blocks would be one task on one thread, so block b runs at iteration BLOCK_STRIDE * b
+# of a loop of BLOCK_STRIDE * blocks iterations, one block in each task
+BLOCK_STRIDE = 512
 
 
 @ti.data_oriented
@@ -272,12 +277,11 @@ class Interphase:
         pc = self.pc
         part = self.part
         if ti.static(part.on):
-            # Taichi's CPU backend runs a loop of a few outer iterations on one thread: the
-            # blocks are spread over a loop of SPREAD iterations, the others empty
-            for t in range(SPREAD):
-                if t % (SPREAD // part.blocks) != 0 or t // (SPREAD // part.blocks) >= part.blocks:
+            # one block to each of Taichi's CPU tasks (``BLOCK_STRIDE``), the other iterations empty
+            for t in range(BLOCK_STRIDE * part.blocks):
+                if t % BLOCK_STRIDE != 0:
                     continue
-                b = t // (SPREAD // part.blocks)
+                b = t // BLOCK_STRIDE
                 lo, hi = part.block_range(b, n)
                 for p in range(lo, hi):
                     if pc.cell[p] >= 0:

@@ -478,6 +478,8 @@ class Model:
             st[f"gas/u{a}"] = g.u[a].to_numpy()
         for k, v in self.parcels.to_numpy().items():
             st[f"parcels/{k}"] = v
+        for k, v in self.parcels.partition.state().items():
+            st[f"partition/{k}"] = v
         st["clock/time_s"] = np.float64(self.time_s)
         st["clock/step"] = np.int64(self.step_count)
         st["clock/dt_s"] = np.float64(self.dt_s)
@@ -507,6 +509,8 @@ class Model:
             g.u[a].from_numpy(st[f"gas/u{a}"])
         keys = ("x", "v", "d", "rho", "w", "drag_rate", "acc", *(f"scalar_{k}" for k in self.parcels.scalars))
         self.parcels.from_numpy({k: st[f"parcels/{k}"] for k in keys if f"parcels/{k}" in st})
+        # the scatters' cut of the last sort, so that a resumed run sums as the first did
+        self.parcels.partition.load_state({k.split("/", 1)[1]: v for k, v in st.items() if k.startswith("partition/")})
         if hasattr(self.solids, "after_load"):
             self.solids.after_load()          # DEM: radii and ids of the loaded particles
         self.time_s = float(st["clock/time_s"])

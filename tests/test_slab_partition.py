@@ -105,3 +105,33 @@ def test_step_under_the_partition_repeats_bit_for_bit_and_is_the_one_thread_step
     moved = np.abs(x1 - x3).max(axis=1)
     assert np.quantile(moved, 0.999) < 1e-9
     assert np.abs(p1 - p3).max() < 1e-6 * np.abs(p3 - p3.min()).max()
+
+
+def test_a_resumed_state_keeps_the_cut_of_the_last_sort_and_steps_as_the_continued_run(model):
+    """A checkpoint falls between sorts: the cut in use was made from where the parcels were
+    at the last sort, and a resumed run that cut anew from where they are now would sum in
+    another order and leave the continued run in the last bits."""
+    pc = model.parcels
+    part = pc.partition
+    g = model.scene.grid
+    st0 = model.state()
+    # since the sort, parcel 0 (the first of block 0) has drifted into the far slab
+    x = st0["parcels/x"].copy()
+    x[0, 0] = g.origin[0] + (g.shape[0] - 0.5) * g.cell_size[0]
+    st = dict(st0, **{"parcels/x": x})
+    model.load_state(st)
+    np.testing.assert_array_equal(part.state()["p_start"], st0["partition/p_start"])
+    np.testing.assert_array_equal(part.state()["i_start"], st0["partition/i_start"])
+    cut = part.state()
+    part.update(pc.cell, pc.n)              # the cut that loading would make from them now
+    assert not np.array_equal(part.state()["p_start"], cut["p_start"])
+    part.load_state(cut)
+    try:
+        model.step(DT)
+        x_cont, p_cont = pc.x.to_numpy()[: pc.n].copy(), model.gas.p.to_numpy().copy()
+        model.load_state(st)
+        model.step(DT)
+        np.testing.assert_array_equal(pc.x.to_numpy()[: pc.n], x_cont)
+        np.testing.assert_array_equal(model.gas.p.to_numpy(), p_cont)
+    finally:
+        model.load_state(st0)

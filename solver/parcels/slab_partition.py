@@ -86,6 +86,22 @@ class SlabPartition:
         self.i_start.from_numpy(np.array(cuts, dtype=np.int32))
         self.p_start.from_numpy(np.array(p, dtype=np.int32))
 
+    def state(self) -> dict:
+        """The cut in use (for checkpoints): it was made at the last sort, from the parcels
+        as they were then, so a run resumed from a checkpoint between sorts must take it
+        back rather than cut anew, or its sums would add in another order."""
+        return {"p_start": self.p_start.to_numpy(), "i_start": self.i_start.to_numpy()}
+
+    def load_state(self, st: dict) -> bool:
+        """Take back a cut from ``state`` where it has this partition's block count (a run
+        resumed on another thread count keeps the cut made at loading); returns whether."""
+        p, i = st.get("p_start"), st.get("i_start")
+        if p is None or i is None or len(p) != self.blocks + 1 or len(i) != self.blocks + 1:
+            return False
+        self.p_start.from_numpy(np.asarray(p, dtype=np.int32))
+        self.i_start.from_numpy(np.asarray(i, dtype=np.int32))
+        return True
+
     @ti.func
     def block_range(self, b, n):
         """Parcel index range [lo, hi) of block b among n parcels."""
