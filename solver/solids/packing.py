@@ -30,7 +30,14 @@ clamped correction, below 0.9 cell per axis, can no longer follow) cut that to 2
 the step from 2.3 s to 1.0 s. Before the stops' reaction (``solver.solids.recoil``) the
 pseudo-2-D bed's pressure drop read +3.5/+3.2 % over its weight with it, +1.8/+1.1/+3.4 %
 without (3 s runs; a cap of 1e3: +2.2 %): no clear effect, but not yet shown to be none,
-so the cap stays high until a replicate study says.
+so the cap stays high until a replicate study says. The replicate study (2026-12-23, the
+same bed under MP-PIC, 3 s, seeds 0-2): the mean pressure drop -0.57 % under the weight
+uncapped, -0.55 % capped at 100 (difference 0.02 +- 0.48 points, 95 %), the bed height
+0.4 % higher capped, but the pressure drop's fluctuation 10.0-11.2 Pa capped against
+13.1-15.7 Pa uncapped in every seed: the cap changes the bubbling's pressure signal, so it
+stays high until a reference (the experiment's fluctuation, or a DEM run) says which is
+right. At 1e6 parcels the cap of 100 took the sustained packing CG from 46-126 iterations
+a step to 16-25 and the step from 1437 to 798 ms (README, bench).
 The CG starts from the predicted fraction (no correction).
 """
 import taichi as ti
