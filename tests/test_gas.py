@@ -1,4 +1,5 @@
 """Gas phase alone, before any parcel: analytic flows and the mass ledger."""
+import dataclasses
 import math
 
 import fluids.packed_bed
@@ -6,9 +7,10 @@ import numpy as np
 import pytest
 
 from scenes import box_scene
-from solver.grid import build_geometry
+from solver.grid import INTERIOR, build_geometry
 from solver.gas import GasFields, GasSolver
-from solver.scene import GasProperties
+from solver.linear_system import FaceSystem
+from solver.scene import Cylinder, GasProperties, Vessel
 
 
 def make_gas(scene, tol=1e-10, preconditioner="mg"):
@@ -146,3 +148,126 @@ def test_gas_mass_balance_closed_box():
         led = gs.step(1e-3)
         assert abs(led.imbalance_kg) / m0 < 1e-9
     assert f.gas_mass() == pytest.approx(m0, rel=1e-9)
+
+
+# ---------------------------------------------------------------- multigrid preconditioner
+def _random_face_system(scene, seed):
+    """A FaceSystem on ``scene``'s grid with random couplings on its interior faces and a
+    diagonal that dominates them (the shape of the pressure and packing systems)."""
+    geo = build_geometry(scene)
+    f = GasFields(scene, geo)
+    sy = FaceSystem(f, preconditioner="mg")
+    rng = np.random.default_rng(seed)
+    fluid = f.fluid.to_numpy().astype(bool)
+    cfs = []
+    for a in range(3):
+        kind = f.face_kind[a].to_numpy()
+        c = np.where(kind == INTERIOR, rng.uniform(0.1, 10.0, kind.shape), 0.0)
+        if scene.grid.periodic[a]:            # faces 0 and n are one face
+            sl0, sln = [slice(None)] * 3, [slice(None)] * 3
+            sl0[a], sln[a] = 0, kind.shape[a] - 1
+            c[tuple(sln)] = c[tuple(sl0)]
+        sy.cf[a].from_numpy(c)
+        cfs.append(c)
+    diag = np.zeros(f.shape)
+    for a in range(3):
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[a], hi[a] = slice(0, -1), slice(1, None)
+        diag += cfs[a][tuple(lo)] + cfs[a][tuple(hi)]
+    diag = np.where(fluid, diag + rng.uniform(0.01, 1.0, f.shape), 0.0)
+    sy.diag.from_numpy(diag)
+    return f, sy, fluid
+
+
+def _stencil_matrix(diag, cfs, periodic, rows):
+    """The matrix a level applies (``Multigrid._offdiag``): ``diag`` on the diagonal, -cf
+    across each face to the neighbouring cell (wrapped on periodic axes), only on ``rows``."""
+    n = diag.shape
+    idx = np.arange(diag.size).reshape(n)
+    A = np.diag(diag.ravel().astype(float))
+    for a in range(3):
+        for I in np.ndindex(*n):
+            if not rows.ravel()[idx[I]]:
+                continue
+            for step, face in ((-1, I[a]), (1, I[a] + 1)):
+                J = list(I)
+                J[a] += step
+                if periodic[a]:
+                    J[a] %= n[a]
+                elif not 0 <= J[a] < n[a]:
+                    continue
+                F = list(I)
+                F[a] = face
+                A[idx[I], idx[tuple(J)]] -= cfs[a][tuple(F)]
+    return A
+
+
+def _aggregation(shape, fac):
+    coarse = tuple((shape[a] + fac[a] - 1) // fac[a] for a in range(3))
+    P = np.zeros((int(np.prod(shape)), int(np.prod(coarse))))
+    for I in np.ndindex(*shape):
+        J = tuple(I[a] // fac[a] for a in range(3))
+        P[np.ravel_multi_index(I, shape), np.ravel_multi_index(J, coarse)] = 1.0
+    return P
+
+
+MG_GRIDS = {
+    # odd counts (a last aggregate of one cell) and a cylinder masking a third of the cells
+    "masked_odd": lambda: _cylinder_scene((9, 7, 11)),
+    # periodic along x (even: aggregated down to one cell, coupled to itself) and y (odd:
+    # never aggregated)
+    "periodic": lambda: box_scene((0.04, 0.03, 0.4), (4, 3, 40), periodic=(True, True, False)),
+}
+
+
+def _cylinder_scene(shape):
+    sc = box_scene((0.09, 0.07, 0.11), shape)
+    grid = dataclasses.replace(sc.grid, origin=(-0.045, -0.035, 0.0))
+    return dataclasses.replace(sc, grid=grid, vessel=Vessel((Cylinder(0.0, 0.11, 0.04),)))
+
+
+@pytest.mark.parametrize("grid", sorted(MG_GRIDS))
+def test_multigrid_coarse_operators_are_galerkin(fresh_taichi, grid):
+    """Each coarse level of the aggregation multigrid applies P^T A P of the level above
+    (P: piecewise constant on the aggregates), A the fine system on its gas cells: checked
+    against the product formed here with dense matrices."""
+    scene = MG_GRIDS[grid]()
+    f, sy, fluid = _random_face_system(scene, seed=3)
+    mg = sy.mg
+    mg.setup()
+    periodic = scene.grid.periodic
+    A = _stencil_matrix(np.where(fluid, sy.diag.to_numpy(), 0.0), [c.to_numpy() for c in sy.cf], periodic, fluid)
+    A[:, ~fluid.ravel()] = 0.0
+    assert len(mg.levels) >= 3
+    for lvl, fac in enumerate(mg.factors):
+        fine, coarse = mg.levels[lvl], mg.levels[lvl + 1]
+        P = _aggregation(fine.shape, fac)
+        expected = P.T @ A @ P
+        empty = np.diag(expected) <= 0.0          # aggregates of solid cells only: identity rows
+        expected[empty, empty] = 1.0
+        got = _stencil_matrix(coarse.diag.to_numpy(), [c.to_numpy() for c in coarse.cf], periodic,
+                              np.ones(coarse.shape, bool))
+        got[np.ix_(empty, ~empty)] = 0.0
+        got[np.ix_(~empty, empty)] = 0.0
+        assert np.allclose(got, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max()), (grid, lvl)
+        A = np.where(np.eye(len(expected), dtype=bool) & empty[:, None], 0.0, expected)
+
+
+@pytest.mark.parametrize("grid", sorted(MG_GRIDS))
+def test_multigrid_preconditioner_is_symmetric(fresh_taichi, grid):
+    """CG needs a symmetric preconditioner: u . M(v) = v . M(u) on the gas cells for random
+    u, v (the restriction is the prolongation's transpose, the smoothing symmetric)."""
+    scene = MG_GRIDS[grid]()
+    f, sy, fluid = _random_face_system(scene, seed=5)
+    sy.mg.setup()
+    rng = np.random.default_rng(11)
+    u, v = (np.where(fluid, rng.standard_normal(f.shape), 0.0) for _ in range(2))
+    out = []
+    for vec in (u, v):
+        sy.r.from_numpy(vec)
+        sy.precondition_and_direction(1)
+        out.append(np.where(fluid, sy.z.to_numpy(), 0.0))
+    Mu, Mv = out
+    assert abs(u.ravel() @ Mv.ravel() - v.ravel() @ Mu.ravel()) <= 1e-10 * abs(u.ravel() @ Mu.ravel())
+    assert u.ravel() @ Mu.ravel() > 0.0 and v.ravel() @ Mv.ravel() > 0.0

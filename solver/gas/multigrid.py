@@ -3,7 +3,10 @@
 Levels aggregate 2 cells per axis (1 where an axis is too short, or periodic with an odd
 count). The coarse operator is Galerkin, A_c = P^T A P with piecewise-constant P: coarse
 face coefficients are sums of the fine ones crossing the coarse face, the coarse diagonal
-is the aggregate's sum of fine diagonals less twice its internal couplings. Smoothing is
+is the aggregate's sum of fine diagonals less twice its internal couplings. The set-up and
+the restriction gather each coarse value from its aggregate's fine cells: no atomic adds
+(the scatter form's f64 atomics made the restriction 4.7x slower on 40 x 40 x 200 cells),
+and a fixed order of summation whatever the threads. Smoothing is
 damped Jacobi, the same number of sweeps before and after, and the coarsest level takes a
 fixed number of symmetric Gauss-Seidel sweeps (serial, it is tiny), so the preconditioner
 is a fixed symmetric positive operator and CG remains valid. Works unchanged on masked
@@ -17,6 +20,8 @@ on the CPU backend a parallel loop costs a thread-pool dispatch that is larger t
 work of a coarse level.
 """
 
+import itertools
+
 import taichi as ti
 
 from .. import runtime
@@ -24,6 +29,22 @@ from ..cell_loops import for_cells
 from ..grid import INTERIOR
 
 f64 = ti.f64
+
+
+def _offsets(counts):
+    """Every offset of a block of ``counts`` cells, as a compile-time tuple of index tuples."""
+    return tuple(itertools.product(*(range(c) for c in counts)))
+
+
+def _face_offsets(fac, a):
+    """The offsets of an aggregate's fine cells on its low face along axis ``a``."""
+    return _offsets(tuple(1 if b == a else fac[b] for b in range(3)))
+
+
+@ti.func
+def _inside(I, shape: ti.template()):
+    """Whether cell index ``I`` (never negative here) lies inside ``shape``."""
+    return I[0] < shape[0] and I[1] < shape[1] and I[2] < shape[2]
 
 
 class _Level:
@@ -37,6 +58,8 @@ class _Level:
         self.diag = ti.field(f64, shape=shape)
         fshape = [tuple(shape[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
         self.cf = [ti.field(f64, shape=fshape[a]) for a in range(3)]
+        # the cells along the high side of each axis (one layer), for its boundary faces
+        self.high_side = tuple(tuple(1 if b == a else shape[b] for b in range(3)) for a in range(3))
 
 
 @ti.data_oriented
@@ -73,29 +96,56 @@ class Multigrid:
 
     # ------------------------------------------------------------------ set-up
     @ti.func
+    def _coarsen_cell(self, J, ctx: ti.template()):
+        """Galerkin diagonal and low-side face couplings of coarse cell ``J``, gathered from
+        its aggregate's fine cells (no atomics: each coarse value is one cell's sum)."""
+        fine, coarse, fac = ti.static(ctx)
+        dg = 0.0
+        for d in ti.static(_offsets(fac)):
+            I = J * ti.Vector(fac) + ti.Vector(d)
+            if _inside(I, fine.shape):
+                dg += fine.diag[I]
+                for a in ti.static(range(3)):
+                    # a fine face inside the aggregate (the face below a cell at d[a] = 1):
+                    # its coupling drops out of P^T A P's diagonal twice
+                    if ti.static(d[a] == 1):
+                        dg -= 2.0 * fine.cf[a][I]
+        coarse.diag[J] = dg
+        for a in ti.static(range(3)):
+            # the coarse face on J's low side along a: the sum of the fine faces it covers
+            c = 0.0
+            for d in ti.static(_face_offsets(fac, a)):
+                I = J * ti.Vector(fac) + ti.Vector(d)
+                if _inside(I, fine.shape):
+                    c += fine.cf[a][I]
+            coarse.cf[a][J] = c
+
+    @ti.func
+    def _coarsen_high_face(self, J, ctx: ti.template()):
+        """The coarse faces on the grid's high side (index ``shape[a]``), from the fine faces
+        there (boundary faces: zero unless periodic, and a periodic axis aggregates only an
+        even count, so its last fine face maps to the last coarse face)."""
+        fine, coarse, fac, a = ti.static(ctx)
+        c = 0.0
+        for d in ti.static(_face_offsets(fac, a)):
+            I = J * ti.Vector(fac) + ti.Vector(d)
+            I[a] = 0
+            if _inside(I, fine.shape):
+                I[a] = fine.shape[a]
+                c += fine.cf[a][I]
+        Jf = J
+        Jf[a] = coarse.shape[a]
+        coarse.cf[a][Jf] = c
+
+    @ti.func
     def _coarsen(self, fine: ti.template(), coarse: ti.template(), fac: ti.template()):
         """Galerkin coarse diagonal and face couplings of ``coarse`` from ``fine``."""
-        fvec = ti.Vector(fac)
-        ti.loop_config(serialize=coarse.serial)
-        for I in ti.grouped(ti.ndrange(*coarse.shape)):
-            coarse.diag[I] = 0.0
-        ti.loop_config(serialize=fine.serial)
-        for I in ti.grouped(ti.ndrange(*fine.shape)):
-            coarse.diag[I // fvec] += fine.diag[I]
+        # one thread or many as the fine level (the work is the fine cells')
+        for_cells(coarse.shape, fine.serial, self._coarsen_cell, ti.static((fine, coarse, fac)))
         for a in ti.static(range(3)):
             ti.loop_config(serialize=coarse.serial)
-            for I in ti.grouped(ti.ndrange(*coarse.cf[a].shape)):
-                coarse.cf[a][I] = 0.0
-            ti.loop_config(serialize=fine.serial)
-            for I in ti.grouped(ti.ndrange(*fine.cf[a].shape)):
-                c = fine.cf[a][I]
-                if c != 0.0:
-                    J = I // fvec
-                    if I[a] % fvec[a] == 0:
-                        coarse.cf[a][J] += c
-                    else:
-                        # coupling inside one aggregate: drops out of P^T A P's diagonal twice
-                        coarse.diag[J] -= 2.0 * c
+            for J in ti.grouped(ti.ndrange(*coarse.high_side[a])):
+                self._coarsen_high_face(J, ti.static((fine, coarse, fac, a)))
 
     @ti.func
     def _fine_operator(self, L0: ti.template()):
@@ -176,16 +226,21 @@ class Multigrid:
             self._copy(lv, lv.t, lv.x)
 
     @ti.func
+    def _restrict_cell(self, J, ctx: ti.template()):
+        lv, coarse, fac = ti.static(ctx)
+        s = 0.0
+        for d in ti.static(_offsets(fac)):
+            I = J * ti.Vector(fac) + ti.Vector(d)
+            if _inside(I, lv.shape):
+                s += lv.b[I] - lv.diag[I] * lv.x[I] + self._offdiag(lv, lv.x, I)
+        coarse.b[J] = s
+
+    @ti.func
     def _restrict_residual(self, lv: ti.template(), coarse: ti.template(), fac: ti.template()):
-        # a flat loop: its atomic adds ran slower by rows (measured)
-        fvec = ti.Vector(fac)
-        ti.loop_config(serialize=coarse.serial)
-        for I in ti.grouped(ti.ndrange(*coarse.shape)):
-            coarse.b[I] = 0.0
-        ti.loop_config(serialize=lv.serial)
-        for I in ti.grouped(ti.ndrange(*lv.shape)):
-            r = lv.b[I] - lv.diag[I] * lv.x[I] + self._offdiag(lv, lv.x, I)
-            coarse.b[I // fvec] += r
+        """The coarse right-hand side: each coarse cell sums its aggregate's fine residuals
+        (gathered: no atomics, a fixed order; 4.7x faster than the atomic scatter on 40 x 40 x
+        200 cells, 2 threads); one thread or many as the fine level, whose cells are the work."""
+        for_cells(coarse.shape, lv.serial, self._restrict_cell, ti.static((lv, coarse, fac)))
 
     @ti.func
     def _prolong_cell(self, I, ctx: ti.template()):

@@ -17,10 +17,9 @@ the scene's mass-flow scale (inflow + displacement by the solids + gas inventory
 second), so the per-step mass ledger closes to ``tol`` of the throughput. The recursive CG
 residual is confirmed against the true residual before stopping.
 
-Preconditioners: ``jacobi`` and ``mg`` (a V-cycle of aggregation multigrid: 2x2x2
-cell aggregation, coarse face coefficients C' = sum(C)/2 and coarse diagonal from the
-aggregated compressibility term, symmetric damped-Jacobi smoothing), both symmetric so CG
-stays CG.
+Preconditioners: ``jacobi`` and ``mg`` (a V-cycle of aggregation multigrid,
+``solver.gas.multigrid``: 2x2x2 cell aggregation, the Galerkin coarse operator P^T A P,
+symmetric damped-Jacobi smoothing), both symmetric so CG stays CG.
 """
 
 import taichi as ti
