@@ -120,6 +120,11 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
     dts = []
     walls = []
     cs0 = getattr(model.solids, "collision_steps", None)     # DEM: collision steps sub-cycled
+    # the phases are timed on the first repeat's own steps, replayed from this state after the
+    # timed repeats: timed after them instead, they would describe a later state of the bed
+    # (past the fresh bed's steps, a bubbling bed's packing solve takes 5-10 x the iterations)
+    replay, replay_dt = model.state(), dt
+    timed_from = model.step_count
     for _ in range(repeats):
         ps = 0
         t0 = time.perf_counter()
@@ -142,12 +147,20 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
         sub = {"collision_steps_per_step": cs / (steps * repeats),
                "ns_per_collision_step": sum(walls) * 1e9 / (cs * model.parcels.n) if cs else float("nan")}
     # the shares of the phases, in a pass of their own (the timer syncs around each phase)
+    # over the first repeat's steps again
+    final_dt = dt
+    model.load_state(replay)
+    dt = replay_dt
+    del replay
     timer = PhaseTimer()
     model.phase_timer = timer
+    phases_from = model.step_count
     for _ in range(steps):
         r = model.step(dt)
         dt = model.stable_dt(r)
     model.phase_timer = None
+    # the steps (model step numbers, end excluded) of the headline figure and of the shares
+    steps_timed = {"timed_steps": (timed_from, timed_from + steps * repeats), "phase_steps": (phases_from, model.step_count)}
     g = scene.grid
     return {"parcels": model.parcels.n, "cells": g.n_cells, "grid": "x".join(map(str, g.shape)),
             "parcels_per_cell": model.parcels.n / g.n_cells, "steps": steps, "repeats": repeats,
@@ -156,13 +169,13 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
             "packing_iterations": statistics.mean(pack_iters) if pack_iters else 0.0,
             "projection_rounds": statistics.mean(rounds) if rounds else 0.0,
             "pressure_tolerance": scene.numerics.pressure_tolerance,
-            "ms_per_step": statistics.median(per) * model.parcels.n * 1e-6, "dt_s": dt,
+            "ms_per_step": statistics.median(per) * model.parcels.n * 1e-6, "dt_s": final_dt,
             "mean_dt_ms": 1e3 * statistics.mean(dts),
             # wall seconds per simulated second at the timed steps' mean dt
             "wall_per_sim_s": statistics.median(walls) / (steps * statistics.mean(dts)),
             "effects": "+".join(scene.physics.effects) or "none",
             "bytes_per_parcel": memory["bytes_per_parcel"], "bytes_per_cell": memory["bytes_per_cell"],
-            "phase_shares": timer.shares()} | sub
+            "phase_shares": timer.shares()} | steps_timed | sub
 
 
 def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20, warmup: int = 10,

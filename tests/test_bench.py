@@ -50,6 +50,16 @@ def test_bench_prints_phases_and_the_figure_last():
     assert any(line.strip().startswith("phases (% of the step") and "pressure_solve" in line for line in lines)
 
 
+def test_bench_phase_shares_describe_the_steps_of_the_headline_figure():
+    """The shares are timed on the first repeat's own steps (replayed from its state), not on
+    steps after the timed ones, when a bubbling bed has moved on to another state."""
+    from reactor_designer.bench import bench_one
+    row = bench_one(N_PARCELS, steps=2, warmup=1, repeats=2)
+    first, end = row["timed_steps"]
+    assert end - first == 4
+    assert row["phase_steps"] == (first, first + 2)
+
+
 def test_bench_refuses_set_without_a_plant_and_validates_each_size_as_it_will_run():
     """``--set`` needs ``--plant``; with one, each ``--parcels`` size is checked with the plant's
     values as set: 5000 parcels in the FCC regenerator's 10 cm cells would each be a sphere
