@@ -148,7 +148,7 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
                "ns_per_collision_step": sum(walls) * 1e9 / (cs * model.parcels.n) if cs else float("nan")}
     # the shares of the phases, in a pass of their own (the timer syncs around each phase)
     # over the first repeat's steps again
-    final_dt = dt
+    final_dt, final_n = dt, model.parcels.n        # the timed repeats' end, for the row
     model.load_state(replay)
     dt = replay_dt
     del replay
@@ -162,14 +162,14 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
     # the steps (model step numbers, end excluded) of the headline figure and of the shares
     steps_timed = {"timed_steps": (timed_from, timed_from + steps * repeats), "phase_steps": (phases_from, model.step_count)}
     g = scene.grid
-    return {"parcels": model.parcels.n, "cells": g.n_cells, "grid": "x".join(map(str, g.shape)),
+    return {"parcels": final_n, "cells": g.n_cells, "grid": "x".join(map(str, g.shape)),
             "parcels_per_cell": model.parcels.n / g.n_cells, "steps": steps, "repeats": repeats,
             "warmup_s": warm_s, "ns_per_parcel_step": statistics.median(per), "ns_min": min(per),
             "ns_max": max(per), "pressure_iterations": statistics.mean(iters),
             "packing_iterations": statistics.mean(pack_iters) if pack_iters else 0.0,
             "projection_rounds": statistics.mean(rounds) if rounds else 0.0,
             "pressure_tolerance": scene.numerics.pressure_tolerance,
-            "ms_per_step": statistics.median(per) * model.parcels.n * 1e-6, "dt_s": final_dt,
+            "ms_per_step": statistics.median(per) * final_n * 1e-6, "dt_s": final_dt,
             "mean_dt_ms": 1e3 * statistics.mean(dts),
             # wall seconds per simulated second at the timed steps' mean dt
             "wall_per_sim_s": statistics.median(walls) / (steps * statistics.mean(dts)),
@@ -259,4 +259,8 @@ def format_table(rows, header=True) -> str:
 def format_phases(row) -> str:
     """One line: the share of each phase of the step, in percent (phases under 0.05 % left out)."""
     parts = [f"{k} {100 * v:.1f}" for k, v in row["phase_shares"].items() if v >= 5e-4]
-    return f"  phases (% of the step, {row['parcels']} parcels): " + ", ".join(parts)
+    where = ""
+    if "phase_steps" in row:
+        first, end = row["phase_steps"]
+        where = f", steps {first}-{end - 1}"
+    return f"  phases (% of the step, {row['parcels']} parcels{where}): " + ", ".join(parts)
