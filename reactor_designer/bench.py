@@ -163,7 +163,7 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
     steps_timed = {"timed_steps": (timed_from, timed_from + steps * repeats), "phase_steps": (phases_from, model.step_count)}
     g = scene.grid
     return {"parcels": final_n, "cells": g.n_cells, "grid": "x".join(map(str, g.shape)),
-            "parcels_per_cell": model.parcels.n / g.n_cells, "steps": steps, "repeats": repeats,
+            "parcels_per_cell": final_n / g.n_cells, "steps": steps, "repeats": repeats,
             "warmup_s": warm_s, "ns_per_parcel_step": statistics.median(per), "ns_min": min(per),
             "ns_max": max(per), "pressure_iterations": statistics.mean(iters),
             "packing_iterations": statistics.mean(pack_iters) if pack_iters else 0.0,
