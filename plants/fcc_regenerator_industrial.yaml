@@ -55,6 +55,10 @@ initial_bed:
 
 physics:
   solids_model: mppic                   # or --set physics.solids_model=cghs --set physics.cghs.e_cgp=0.14
+  # drag: the template's gao2018 (physics.md 3) holds no uniform bed at this plant's 0.88 m/s
+  # (`reactor-designer bed-support fcc_regenerator_industrial`): the bed lifts and the air
+  # bypasses it in fast channels. --set physics.drag.model=sarkar2016 holds one at 0.19
+  # solids fraction (README, "What limits the FCC's dt at 10 cm").
 
 # Default resolution: runs on 2 CPU cores (see README "FCC regenerator" for its cost). The
 # overnight figure uses the template's resolution instead:

@@ -267,6 +267,11 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
         out["interrupted"] = True
     if run_meta.get("forecast"):            # run --forecast: estimate's forecast against the run
         out.update(run_meta["forecast"])
+    support = run_meta.get("bed_support")   # the drag law's support of the bed (reactor_designer.bed_support)
+    if support:
+        out["bed_support"] = support
+        if support.get("verdict") == "over-supported":
+            out.setdefault("warnings", []).append(support["description"])
     return out
 
 

@@ -121,6 +121,28 @@ def _window(scene, end_time_s, warn):
     return 0.5 * end_time_s, "last half of the run"
 
 
+def _bed_support(plant, warn) -> dict | None:
+    """The support of the plant's bed by its drag law at its superficial velocity
+    (``reactor_designer.bed_support``), kept for ``summary.json`` (``bed_support``). A law
+    that holds no uniform bed there warns now, before the hours of a run. None where the
+    plant has no bed, no bottom inlet or no gravity (nothing to say)."""
+    from .bed_support import BedSupportError, describe, support
+    try:
+        res = support(plant)
+    except BedSupportError:
+        return None
+    except Exception as exc:    # a diagnostic beside the run: it never stops one
+        warn(f"warning: the bed's support by the drag was not evaluated ({exc.__class__.__name__}: {exc})")
+        return None
+    row = res["laws"][0]
+    if row["verdict"] == "over-supported":
+        warn("warning: " + describe(row))
+    return {"drag_model": row["law"], "verdict": row["verdict"], "solids_fraction": row["solids_fraction"],
+            "min_support": row["min_support"], "min_support_at": row["min_support_at"],
+            "superficial_velocity_m_s": res["gas"]["superficial_velocity_m_s"],
+            "temperature_K": res["gas"]["temperature_K"], "description": describe(row)}
+
+
 def _make_model(scene, arch, threads):
     import solver.runtime
     from solver.model import Model
@@ -425,6 +447,7 @@ def _run_one(plant_arg, out: Path, end_time_s, overrides, seed, init_from, arch,
         model.initial_solids_kg = model.solids_inventory_kg()
         model.mark_start()                   # the guards' reference: the settled bed it starts from
     probes = _probe_set(plant, scene, model)
+    support_row = _bed_support(plant, warn)
     plant_seed = int(plant.numerics.seed)
     # what --resume reloads: a plant loaded with overrides carries them (``plant._overrides``)
     recorded = dict(getattr(plant, "_overrides", None) or {})
@@ -437,6 +460,8 @@ def _run_one(plant_arg, out: Path, end_time_s, overrides, seed, init_from, arch,
                    "init_from": str(init_from) if init_from else None},
         "provenance": _provenance(plant, ov, plant_seed, end, arch, threads, init_from),
     }
+    if support_row is not None:
+        run_meta["bed_support"] = support_row
     out.mkdir(parents=True, exist_ok=True)
     _write_json(run_meta, out / RUN_META)
     return _simulate(out, plant.name, scene, model, run_meta, window_start, rule, None, progress, warn, probes,
