@@ -22,7 +22,7 @@ reads the bed's fate off it:
   uniform bed at this velocity. A run carries the solids out (transport), or holds them only
   in dense structures the grid resolves, the gas bypassing them in channels of a few cells
   whose speed (tens of m/s) then sets the time step: the FCC regenerator template under
-  ``gao2018`` at its 0.94 m/s (README, "FCC regenerator");
+  ``gao2018`` at its 0.88 m/s (README, "What limits the FCC's dt at 10 cm");
 * ``packed``: S < 1 at every solids fraction up to close pack: the velocity is below
   minimum fluidization (at close pack S = U / u_mf for an Ergun-type law); the bed stays
   packed.
@@ -67,8 +67,9 @@ class BedSupportError(ValueError):
 
 def bed_gas(plant, velocity_m_s: float | None = None) -> dict:
     """The fluidizing gas and the bed's particles of ``plant`` (see the module docstring):
-    superficial velocity (``velocity_m_s`` if given, and then the mass flow it means), gas density and viscosity, the
-    particles' d_32, density and sphericity, close pack, gravity, the filter size."""
+    superficial velocity (``velocity_m_s`` if given, and then the mass flow it means), gas
+    density and viscosity, the particles' d_32, density and sphericity, close pack, gravity,
+    the filter size."""
     from solver import drag
     from . import build, properties
     from .checks import bed_span
