@@ -135,12 +135,13 @@ def _bed_support(plant, warn) -> dict | None:
         warn(f"warning: the bed's support by the drag was not evaluated ({exc.__class__.__name__}: {exc})")
         return None
     row = res["laws"][0]
+    said = describe(row)
     if row["verdict"] == "over-supported":
-        warn("warning: " + describe(row))
+        warn("warning: " + said)
     return {"drag_model": row["law"], "verdict": row["verdict"], "solids_fraction": row["solids_fraction"],
             "min_support": row["min_support"], "min_support_at": row["min_support_at"],
             "superficial_velocity_m_s": res["gas"]["superficial_velocity_m_s"],
-            "temperature_K": res["gas"]["temperature_K"], "description": describe(row)}
+            "temperature_K": res["gas"]["temperature_K"], "description": said}
 
 
 def _make_model(scene, arch, threads):
