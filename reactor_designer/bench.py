@@ -118,6 +118,7 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
     packing = getattr(model.solids, "packing", None)
     projection = getattr(model.solids, "projection", None)
     dts = []
+    limits = []         # what set each timed step's dt (Model.stable_dt)
     walls = []
     cs0 = getattr(model.solids, "collision_steps", None)     # DEM: collision steps sub-cycled
     # the phases are timed on the first repeat's own steps, replayed from this state after the
@@ -130,6 +131,7 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
         t0 = time.perf_counter()
         for _ in range(steps):
             n = model.parcels.n
+            limits.append(model.dt_limit)
             r = model.step(dt)
             dts.append(r.dt_s)
             dt = model.stable_dt(r)
@@ -171,6 +173,8 @@ def bench_one(n_parcels: int, steps: int = 20, warmup: int = 10, repeats: int = 
             "pressure_tolerance": scene.numerics.pressure_tolerance,
             "ms_per_step": statistics.median(per) * final_n * 1e-6, "dt_s": final_dt,
             "mean_dt_ms": 1e3 * statistics.mean(dts),
+            # what set most of the timed steps' dt (the model's limits: solver.simulation.DT_LIMITS)
+            "dt_limit": max(sorted(set(limits)), key=limits.count),
             # wall seconds per simulated second at the timed steps' mean dt
             "wall_per_sim_s": statistics.median(walls) / (steps * statistics.mean(dts)),
             "effects": "+".join(scene.physics.effects) or "none",
@@ -241,7 +245,7 @@ def scaling_exponent(rows) -> float | None:
 def format_table(rows, header=True) -> str:
     cols = [("model", "{}"), ("effects", "{}"), ("parcels", "{:d}"), ("grid", "{}"), ("parcels_per_cell", "{:.1f}"),
             ("steps", "{:d}"), ("repeats", "{:d}"), ("pressure_iterations", "{:.1f}"),
-            ("packing_iterations", "{:.1f}"), ("projection_rounds", "{:.2f}"), ("pressure_tolerance", "{:.0e}"), ("ms_per_step", "{:.1f}"), ("mean_dt_ms", "{:.3f}"), ("wall_per_sim_s", "{:.1f}"), ("ns_min", "{:.1f}"),
+            ("packing_iterations", "{:.1f}"), ("projection_rounds", "{:.2f}"), ("pressure_tolerance", "{:.0e}"), ("ms_per_step", "{:.1f}"), ("mean_dt_ms", "{:.3f}"), ("dt_limit", "{}"), ("wall_per_sim_s", "{:.1f}"), ("ns_min", "{:.1f}"),
             ("ns_max", "{:.1f}"), ("ns_per_parcel_step", "{:.1f}"), ("floor_ns", "{:.1f}"), ("x_floor", "{:.1f}"),
             ("bytes_per_parcel", "{:.0f}"), ("bytes_per_cell", "{:.0f}"),
             ("collision_steps_per_step", "{:.1f}"), ("ns_per_collision_step", "{:.1f}")]

@@ -282,7 +282,8 @@ def _scene_parts(plant):
         sort_interval_steps=n.sort_interval_steps,
         parcel_capacity=int(n.parcel_capacity) if n.parcel_capacity is not None else None, averaging_start_s=n.averaging_start,
         output_interval_s=n.output_interval, checkpoint_interval_s=n.checkpoint_interval, seed=n.seed,
-        guard_retries=n.guard_retries, momentum_convection=n.momentum_convection)
+        guard_retries=n.guard_retries, momentum_convection=n.momentum_convection,
+        implicit_convection=n.implicit_convection)
     return dict(grid=grid_of(plant), vessel=vessel, gas=_gas(plant), gas_inlets=tuple(gas_inlets),
                 outlets=tuple(outlets), solids_inlets=tuple(solids_inlets), solids_outlets=tuple(solids_outlets),
                 materials=tuple(materials), initial_beds=beds, physics=physics, numerics=numerics, name=plant.name,

@@ -11,6 +11,8 @@ import math
 import numpy as np
 
 from . import design_gasifier, design_monitors, design_reactor, design_sections, design_vortex
+from solver.simulation import DT_LIMITS
+
 from .results import open_results, read_meta, read_series
 
 __all__ = ["batch_means_half_width", "dominant_frequency_Hz", "periodogram", "summarize", "aggregate_replicates", "HEADLINE"]
@@ -131,6 +133,28 @@ def _solids_forces(s: dict, win, meta: dict) -> dict | None:
     return {"buoyant_weight": _f(weight), "wall": _f(wall), "stress": _f(stress), "gas": _f(weight - wall - stress)}
 
 
+def time_step(s: dict, win, t_from_s: float) -> dict:
+    """The window's time steps: ``mean_dt_s`` (its simulated time over its steps), and what
+    set them, ``limits``: each limit's share of the window's simulated time
+    (``solver.simulation.DT_LIMITS``: ``gas_cfl``, ``parcel_travel``, ``dt_max``, ``growth``
+    for a ramp, ``landing`` on output times, ...), largest first; ``limited_by`` the largest.
+    The window's rows count the steps since the row before them, from ``t_from_s``. A file
+    of an earlier version, without the columns, gives the mean alone."""
+    steps = float(np.sum(s["steps"][win]))
+    span = float(s["time_s"][win][-1]) - t_from_s
+    out = {"mean_dt_s": _f(span / steps) if steps > 0 else None}
+    shares = {}
+    for k in DT_LIMITS:
+        col = s.get(f"dt_by_{k}_s")
+        if col is not None and np.isfinite(col[win]).any():
+            shares[k] = float(np.nansum(col[win]))
+    total = sum(shares.values())
+    if total > 0:
+        out["limits"] = {k: _f(v / total) for k, v in sorted(shares.items(), key=lambda kv: -kv[1]) if v > 0}
+        out["limited_by"] = next(iter(out["limits"]))
+    return out
+
+
 def summarize(results_path, run_meta: dict | None = None) -> dict:
     """The summary (contract keys for cold flow) from ``results.h5`` and the run's metadata."""
     run_meta = dict(run_meta or {})
@@ -161,6 +185,7 @@ def summarize(results_path, run_meta: dict | None = None) -> dict:
     out["steps"] = int(s["step"][last])
     out["n_parcels"] = int(s["n_parcels"][last])
     out["ns_per_parcel_step"] = _f(wall * 1e9 / psteps) if psteps > 0 else None
+    out["time_step"] = time_step(s, win, float(t[idx[0] - 1]) if idx[0] > 0 else 0.0)
     for q in HEADLINE:
         out[q] = _f(np.mean(s[q][win]))
     out["bed_height_method"] = ("solids fraction: the height where the layer-mean solids fraction falls below half "
@@ -315,6 +340,14 @@ def aggregate_replicates(summaries: list[dict], seeds: list[int]) -> dict:
     forces = [sm.get("solids_vertical_forces_N") for sm in summaries]
     if all(forces):
         base["solids_vertical_forces_N"] = {k: _f(np.mean([fc[k] for fc in forces])) for k in forces[0]}
+    steps = [sm.get("time_step") or {} for sm in summaries]       # the seeds' means
+    if all(ts.get("mean_dt_s") for ts in steps):
+        base["time_step"] = {"mean_dt_s": _f(np.mean([ts["mean_dt_s"] for ts in steps]))}
+        if all(ts.get("limits") for ts in steps):
+            shares = {k: float(np.mean([ts["limits"].get(k, 0.0) for ts in steps]))
+                      for k in DT_LIMITS if any(k in ts["limits"] for ts in steps)}
+            base["time_step"]["limits"] = {k: _f(v) for k, v in sorted(shares.items(), key=lambda kv: -kv[1])}
+            base["time_step"]["limited_by"] = next(iter(base["time_step"]["limits"]))
     base["wall_time_s"] = _f(sum(sm["wall_time_s"] for sm in summaries))
     base["steps"] = int(sum(sm["steps"] for sm in summaries))
     unc = {q: summaries[0]["uncertainty"].get(q) for q in HEADLINE}

@@ -112,6 +112,10 @@ def headline_lines(summary: dict) -> list[str]:
         if rep.get(q) is not None:
             line += f" (across seeds ± {rep[q]:.2g} {u})"
         lines.append(line)
+    ts = summary.get("time_step") or {}
+    if ts.get("mean_dt_s"):
+        limits = ", ".join(f"{k} {100 * v:.0f} %" for k, v in (ts.get("limits") or {}).items() if v >= 0.005)
+        lines.append(f"time_step: mean {ts['mean_dt_s'] * 1e3:.3g} ms" + (f" (set by {limits})" if limits else ""))
     return lines
 
 
@@ -157,8 +161,8 @@ def summary_rows(summary: dict) -> list[dict]:
             continue
         if isinstance(v, dict):
             for k2, v2 in v.items():
-                if isinstance(v2, dict) and k == "vortex":
-                    # the vortex unit's torque ledger and slip: one level further
+                if isinstance(v2, dict) and k in ("vortex", "time_step"):
+                    # the vortex unit's torque ledger and slip, the time step's limits: one level further
                     rows.extend({"section": "result", "quantity": f"{k}.{k2}.{k3}", "value": _num(v3),
                                  "uncertainty_95": None, "unit": unit_of(k3) if unit_of(k3) != "-" else unit_of(k2)}
                                 for k3, v3 in v2.items() if not isinstance(v3, (dict, list)))

@@ -65,6 +65,8 @@ import os
 import h5py
 import numpy as np
 
+from solver.simulation import DT_LIMITS
+
 __all__ = ["SERIES", "ResultsWriter", "cell_granular_temperature", "open_results", "read_series", "read_meta",
            "RESULTS_NAME"]
 
@@ -82,19 +84,23 @@ SERIES = (
     "biomass_fed_total_kg", "biomass_carbon_fed_total_kg", "bed_char_kg", "spent_particles_total",
     "spent_solids_total_kg", "spent_carbon_total_kg", "solids_to_gas_kg",
     "solids_fraction_p999", "peak_solids_fraction",
+    # simulated seconds since the last row whose step's dt was set by each limit (DT_LIMITS)
+    *(f"dt_by_{k}_s" for k in DT_LIMITS),
 )
 #: columns of the heat and species effects: NaN in a run without them
 EFFECT_SERIES = SERIES[SERIES.index("energy_in_total_J"):SERIES.index("solids_to_gas_kg")]
 _LEDGER = ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "solids_in_kg", "cyclone_loading_kg",
            "solids_to_gas_kg", "pressure_iterations",
            "pressure_iterations_max", "pressure_unconverged_steps", "steps", "parcel_steps",
-           "solids_wall_impulse_Ns", "solids_stress_impulse_Ns", "peak_solids_fraction")
+           "solids_wall_impulse_Ns", "solids_stress_impulse_Ns", "peak_solids_fraction",
+           *(f"dt_by_{k}_s" for k in DT_LIMITS))
 # series and ledger counters a file or checkpoint of an earlier version may lack (NaN rows,
 # counters from zero)
 _SERIES_ADDED = ("solids_wall_force_N", "solids_stress_force_N", "solids_in_kg", "cyclone_loading_kg",
-                 "solids_to_gas_kg", "solids_fraction_p999", "peak_solids_fraction") + EFFECT_SERIES
+                 "solids_to_gas_kg", "solids_fraction_p999", "peak_solids_fraction",
+                 *(f"dt_by_{k}_s" for k in DT_LIMITS)) + EFFECT_SERIES
 _LEDGER_ADDED = ("solids_wall_impulse_Ns", "solids_stress_impulse_Ns", "solids_in_kg", "cyclone_loading_kg",
-                 "solids_to_gas_kg", "peak_solids_fraction")
+                 "solids_to_gas_kg", "peak_solids_fraction", *(f"dt_by_{k}_s" for k in DT_LIMITS))
 _CHUNK = 1024
 
 
@@ -409,6 +415,8 @@ class ResultsWriter:
         c["pressure_unconverged_steps"] += 0 if r.pressure_converged else 1
         c["steps"] += 1
         c["parcel_steps"] += self.model.parcels.n
+        if r.dt_limit in DT_LIMITS:
+            c[f"dt_by_{r.dt_limit}_s"] += r.dt_s
 
     def _collect_impulses(self):
         """Vertical momentum the walls and the solid stress gave the solids since the last
@@ -451,7 +459,7 @@ class ResultsWriter:
             "peak_solids_fraction": c["peak_solids_fraction"] if steps else m.max_cell_solids_fraction(1.0),
         }
         for k in ("gas_in_kg", "gas_out_kg", "gas_accumulation_kg", "solids_out_kg", "solids_in_kg", "cyclone_loading_kg",
-                  "solids_to_gas_kg"):
+                  "solids_to_gas_kg", *(f"dt_by_{k}_s" for k in DT_LIMITS)):
             row[k] = c[k] - last[k]
         row.update(effect_columns(m))
         for k, key in (("solids_wall_force_N", "solids_wall_impulse_Ns"), ("solids_stress_force_N", "solids_stress_impulse_Ns")):

@@ -336,7 +336,9 @@ class Numerics(Base):
     ``parcel_capacity``: parcels the store holds (default: 1.2 x the initial bed's plus what
     the solids inlets feed, see the README's "Solids flowing through").
     ``momentum_convection``: ``advective`` (default) or ``conservative`` (flux form: what leaves
-    one control volume enters the next; a vortex unit's swirl needs it, README "Vortex unit")."""
+    one control volume enters the next; a vortex unit's swirl needs it, README "Vortex unit").
+    ``implicit_convection``: the gas convection beyond a face Courant number of 0.9 point-implicit
+    (``solver.gas.momentum``), so that ``cfl`` may go above 1, up to 4 (README "Running")."""
 
     cell_size: Optional[tuple[PosLength, PosLength, PosLength]] = None
     cells: Optional[tuple[PositiveInt, PositiveInt, PositiveInt]] = None
@@ -348,7 +350,8 @@ class Numerics(Base):
     dt_min: PosTime = 1e-7
     dt_initial: PosTime = 1e-4
     dt_max: PosTime = 1e-3
-    cfl: Num(0.0, 1.0, lo_open=True) = 0.5
+    implicit_convection: bool = False          # before cfl: its check reads it
+    cfl: Num(0.0, 4.0, lo_open=True) = 0.5
     parcel_travel_cells: Num(0.0, 1.0, lo_open=True) = 0.5
     max_temperature_step: Optional[TempDiff] = None
     pressure_tolerance: Num(0.0, 1e-2, lo_open=True, hi_open=True) = 1e-8
@@ -371,6 +374,14 @@ class Numerics(Base):
         if len(given) > 1:
             raise ValueError(f"give one of n_parcels, parcel_weight, parcel_diameter (got {', '.join(given)})")
         return self
+
+    @field_validator("cfl")
+    @classmethod
+    def _explicit_cfl(cls, v, info):
+        if v > 1.0 and not info.data.get("implicit_convection", False):
+            raise ValueError("is above 1, which the explicit gas convection cannot take: use cfl <= 1, or set "
+                             "numerics.implicit_convection: true (cfl up to 4)")
+        return v
 
     @field_validator("averaging_start")
     @classmethod

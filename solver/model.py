@@ -62,6 +62,7 @@ class StepReport:
     solids_to_gas_kg: float = 0.0      # mass the effects moved from the parcels to the gas (burnt coke)
     peak_solids_fraction: float = float("nan")   # the largest gas-cell solids fraction after the correction
     nonfinite_gas: int = 0             # gas pressures and face velocities that are NaN or infinite
+    dt_limit: str = ""                 # what set dt_s (solver.simulation.DT_LIMITS; the Simulation fills it in)
 
     @property
     def gas_imbalance_kg(self) -> float:
@@ -153,6 +154,7 @@ class Model:
         self.time_s = 0.0
         self.step_count = 0
         self.dt_s = num.dt_initial_s
+        self.dt_limit = "dt_initial"      # what set dt_s (stable_dt)
         self.solids_out_kg = 0.0
         self.parcels_out = 0
         self.initial_solids_kg = 0.0
@@ -359,16 +361,25 @@ class Model:
         return check_step(self, report, self._start_peak)
 
     def stable_dt(self, report: StepReport | None = None) -> float:
-        """Next dt from gas CFL and parcel travel (< travel limit of a cell), within the limits."""
+        """Next dt from gas CFL and parcel travel (< travel limit of a cell), within the limits;
+        ``dt_limit`` names what set it (``solver.simulation.DT_LIMITS``: ``growth`` is the 1.2 x a step of a ramp)."""
         num = self.scene.numerics
         hmin = self.gas.travel_h          # the in-plane cells of a quasi-2-D slice
-        dt = min(num.dt_max_s, 1.2 * self.dt_s)
+        grow = 1.2 * self.dt_s
+        dt, limit = (num.dt_max_s, "dt_max") if num.dt_max_s <= grow else (grow, "growth")
         if report is not None:
             if report.max_gas_speed_m_s > 0:
-                dt = min(dt, num.cfl * hmin / report.max_gas_speed_m_s)
+                cfl = num.cfl * hmin / report.max_gas_speed_m_s
+                if cfl < dt:
+                    dt, limit = cfl, "gas_cfl"
             if report.max_parcel_speed_m_s > 0:
-                dt = min(dt, num.parcel_travel_cells * hmin / report.max_parcel_speed_m_s)
-        self.dt_s = max(num.dt_min_s, dt)
+                travel = num.parcel_travel_cells * hmin / report.max_parcel_speed_m_s
+                if travel < dt:
+                    dt, limit = travel, "parcel_travel"
+        if dt < num.dt_min_s:
+            dt, limit = num.dt_min_s, "dt_min"
+        self.dt_s = dt
+        self.dt_limit = limit
         return self.dt_s
 
     # ------------------------------------------------------------------ diagnostics

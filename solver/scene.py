@@ -363,6 +363,10 @@ class InitialBed:
                  self.mass_kg, "must be a positive mass in kg")
 
 
+#: the largest gas CFL a step may take with ``numerics.implicit_convection``
+MAX_IMPLICIT_CFL = 4.0
+
+
 @dataclass(frozen=True)
 class Numerics:
     """Time stepping, parcels and output cadence.
@@ -394,12 +398,20 @@ class Numerics:
     #: the gas momentum's convection: ``advective`` (upwind u.grad u, solver.gas.momentum) or
     #: ``conservative`` (upwind fluxes of the faces' control volumes, solver.gas.momentum_flux)
     momentum_convection: Literal["advective", "conservative"] = "advective"
+    #: the gas convection beyond a face Courant number of 0.9 point-implicit (solver.gas.momentum),
+    #: so that ``cfl`` may exceed 1 (up to MAX_IMPLICIT_CFL)
+    implicit_convection: bool = False
 
     def __post_init__(self):
         _require(self.end_time_s > 0, "numerics.end_time", self.end_time_s, "must be positive")
         _require(0 < self.dt_min_s <= self.dt_initial_s <= self.dt_max_s, "numerics.dt",
                  (self.dt_min_s, self.dt_initial_s, self.dt_max_s), "must satisfy 0 < dt_min <= dt_initial <= dt_max")
-        _require(0 < self.cfl <= 1, "numerics.cfl", self.cfl, "must lie in (0, 1]")
+        if self.implicit_convection:
+            _require(0 < self.cfl <= MAX_IMPLICIT_CFL, "numerics.cfl", self.cfl,
+                     f"must lie in (0, {MAX_IMPLICIT_CFL:g}] with implicit_convection")
+        else:
+            _require(0 < self.cfl <= 1, "numerics.cfl", self.cfl,
+                     "must lie in (0, 1] (above 1 needs numerics.implicit_convection: true)")
         _require(0 < self.parcel_travel_cells <= 1, "numerics.parcel_travel_cells", self.parcel_travel_cells, "must lie in (0, 1]")
         _require(0 < self.pressure_tolerance < 1e-2, "numerics.pressure_tolerance", self.pressure_tolerance, "must lie in (0, 1e-2)")
         if self.n_parcels is not None:
@@ -467,6 +479,11 @@ class Scene:
                      f"must lie inside the grid ({lo:g} to {hi:g} m along the axis)")
         pnames = [p.name for p in (*self.gas_inlets, *self.outlets)]
         _require(len(pnames) == len(set(pnames)), "patch names", pnames, "must be unique")
+        jets = [g.name for g in self.gas_inlets if g.jet is not None]
+        _require(not (jets and self.numerics.implicit_convection), "numerics.implicit_convection",
+                 self.numerics.implicit_convection,
+                 f"cannot be used with the sub-grid jets of {', '.join(jets)}: their torque ledger needs the explicit "
+                 "convection (set it false)")
 
     def material(self, name: str) -> SolidsMaterial:
         for m in self.materials:

@@ -30,6 +30,12 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable
 
+#: what can set a step's dt: the model's own limits (``Model.stable_dt``: ``dt_initial``, the
+#: ramp's ``growth`` of 1.2 x a step, ``dt_max``, ``gas_cfl``, ``parcel_travel``, ``dt_min``) and
+#: the simulation's (``landing`` on an output or the end time, ``dt_cap`` of ``limit_dt``,
+#: ``guard_retry``: a refused step's dt halved); each step's is ``StepReport.dt_limit``
+DT_LIMITS = ("dt_initial", "growth", "dt_max", "gas_cfl", "parcel_travel", "dt_min", "landing", "dt_cap", "guard_retry")
+
 __all__ = ["Simulation", "SimulationFailure", "Callback", "IterationInterval", "TimeInterval",
            "WallTimeInterval"]
 
@@ -159,6 +165,7 @@ class Simulation:
         if not self.end_time_s > 0:
             raise ValueError(f"end_time_s: {self.end_time_s!r} must be positive")
         self.next_dt_s = None          # the dt the next step will try (before landing on outputs)
+        self.next_dt_limit = None      # what set it (DT_LIMITS)
         self.last_report = None
         self._loaded = False
         self.stop_reason = None
@@ -197,6 +204,8 @@ class Simulation:
     def state(self) -> dict:
         """Simulation-level state for checkpoints (the model's clock is in ``model.state()``)."""
         st = {"sim/next_dt_s": float(self.next_dt_s if self.next_dt_s is not None else self.model.dt_s)}
+        if self.next_dt_limit in DT_LIMITS:
+            st["sim/next_dt_limit"] = DT_LIMITS.index(self.next_dt_limit)
         if self.dt_cap_s is not None:
             st["sim/dt_cap_s"] = self.dt_cap_s
             st["sim/dt_cap_until_s"] = self.dt_cap_until_s
@@ -213,6 +222,8 @@ class Simulation:
         self.last_report = None
         if "sim/next_dt_s" in st:
             self.next_dt_s = float(st["sim/next_dt_s"])
+        if "sim/next_dt_limit" in st:       # absent from a checkpoint of an earlier version
+            self.next_dt_limit = DT_LIMITS[int(st["sim/next_dt_limit"])]
         if "sim/dt_cap_s" in st:
             self.limit_dt(float(st["sim/dt_cap_s"]), float(st["sim/dt_cap_until_s"]))
 
@@ -236,12 +247,15 @@ class Simulation:
         if self.next_dt_s is None:
             self.next_dt_s = m.dt_s
         want = self.next_dt_s
+        limit = self.next_dt_limit or getattr(m, "dt_limit", "dt_initial")
         if self.dt_cap_s is not None:
             if m.time_s >= self.dt_cap_until_s:
                 self.limit_dt(None)
-            else:
-                want = min(want, self.dt_cap_s)
+            elif self.dt_cap_s < want:
+                want, limit = self.dt_cap_s, "dt_cap"
         dt, target = self._landing_dt(want)
+        if dt < want * (1 - 1e-9):       # shortened to land on a time (not the round-off of one)
+            limit = "landing"
         attempt = 0
         snapshot = m.state() if self.max_retries > 0 else None
         t0, step0 = m.time_s, m.step_count + 1
@@ -259,12 +273,15 @@ class Simulation:
             self.retries_total += 1
             m.load_state(snapshot)
             dt, target = 0.5 * dt, None
+            limit = "guard_retry"
         if target is not None:
             m.time_s = target       # land exactly (no round-off drift on output times)
+        report.dt_limit = limit             # what set this step's dt (DT_LIMITS)
         self.last_report = report
         if self.dt_cap_s is not None:
             m.dt_s = min(m.dt_s, dt)       # after a capped stretch dt grows back from the cap (x1.2 a step)
         self.next_dt_s = m.stable_dt(report)
+        self.next_dt_limit = getattr(m, "dt_limit", None)
         self.steps_taken += 1
 
     def _fire(self, when: str):

@@ -114,7 +114,11 @@ numerics:
   dt_initial: 1.0e-4 s
   dt_min: 1.0e-7 s
   dt_max: 5.0e-3 s
-  cfl: 0.5
+  # the gas convection beyond a face Courant number of 0.9 point-implicit, so that a few
+  # cells of fast gas (channels of 20-50 m/s at 10 cm cells) do not set the whole step
+  # (README "What limits the FCC's dt at 10 cm")
+  implicit_convection: true
+  cfl: 2
   max_temperature_step: 5 K
   output_interval: 1 s
   checkpoint_interval: 50 s

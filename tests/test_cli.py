@@ -86,6 +86,8 @@ BAD = [
     ("demo", "numerics.n_parcels=1000000000", "numerics.n_parcels"),
     ("demo", "numerics.parcel_weight=0.5", "numerics.parcel_weight"),
     ("demo", "numerics.seed=-1", "numerics.seed"),
+    ("demo", "numerics.cfl=2", "numerics.cfl"),
+    ("demo", "numerics.cfl=0", "numerics.cfl"),
     ("demo", "numerics.max_temperature_step=20 degC", "numerics.max_temperature_step"),
     ("demo", "outlets.top.pressure=-5 kPa", "outlets.top.pressure"),
     ("demo", "outlets.top.pressure=5 m", "outlets.top.pressure"),
@@ -114,6 +116,7 @@ BAD = [
     ("gasifier_rapagna60", "solids_inlets.biomass_feed.location.width=5 mm", "solids_inlets.biomass_feed.location"),
     ("gasifier_rapagna60", "initial_bed.changing_inventory=maybe", "initial_bed.changing_inventory"),
     ("vortex_unit_gsvu80", "gas_inlets.slots.location.count=0", "gas_inlets.slots.location.count"),
+    ("vortex_unit_gsvu80", "numerics.implicit_convection=true", "numerics.implicit_convection"),
 ]
 
 

@@ -10,7 +10,8 @@ from scenes import box_scene
 from solver.grid import INTERIOR, build_geometry
 from solver.gas import GasFields, GasSolver
 from solver.linear_system import FaceSystem
-from solver.scene import Cylinder, GasProperties, Vessel
+from solver.gas.momentum import EXPLICIT_COURANT
+from solver.scene import Cylinder, GasProperties, Numerics, Physics, SceneError, Vessel
 
 
 def make_gas(scene, tol=1e-10, preconditioner="mg"):
@@ -148,6 +149,74 @@ def test_gas_mass_balance_closed_box():
         led = gs.step(1e-3)
         assert abs(led.imbalance_kg) / m0 < 1e-9
     assert f.gas_mass() == pytest.approx(m0, rel=1e-9)
+
+
+def _advected_mode(implicit, courant, steps=10, n=16, U=10.0, h=0.01):
+    """A transverse velocity mode u_y = A sin(theta (i + 1/2)) carried by a uniform u_x = U
+    through a fully periodic box (divergence-free: no pressure acts), stepped at
+    dt = courant h / U; returns (the mode's complex amplitude over its initial one, theta,
+    nu dt / h^2)."""
+    gas = GasProperties(temperature_K=293.15, viscosity_Pa_s=1.8e-5)
+    sc = box_scene((n * h, 2 * h, 2 * h), (n, 2, 2), periodic=(True, True, True), gravity=(0.0, 0.0, 0.0),
+                   gas=gas, physics=Physics(gravity=(0.0, 0.0, 0.0)),
+                   numerics=Numerics(implicit_convection=implicit, cfl=4.0 if implicit else 1.0))
+    f, gs = make_gas(sc, tol=1e-12)
+    f.p.fill(101325.0)
+    f.update_density_from_pressure()
+    rho = float(f.rho.to_numpy()[0, 0, 0])
+    theta = 2 * math.pi / n
+    i = np.arange(n)
+    A = 1e-4 * U
+    f.u[0].fill(U)
+    uy = np.zeros(f.u[1].shape)
+    uy[:] = (A * np.sin(theta * (i + 0.5)))[:, None, None]
+    f.u[1].from_numpy(uy)
+    phase = np.exp(-1j * theta * i)
+
+    def amplitude():
+        return (f.u[1].to_numpy()[:, 0, 0] * phase).sum()
+
+    a0 = amplitude()
+    dt = courant * h / U
+    for _ in range(steps):
+        assert gs.step(dt).converged
+    return amplitude() / a0, theta, gas.viscosity_Pa_s / rho * dt / h ** 2
+
+
+def test_implicit_convection_beyond_cfl(fresh_taichi):
+    """Beyond the explicit limit the point-implicit convection carries a mode with the scheme's
+    amplification (1 - c0 + c e^-i theta + viscous) / (1 + c - c0) (module docstring of
+    solver.gas.momentum) and stays bounded, where the explicit upwind grows; below the limit
+    it is the explicit scheme exactly."""
+    c, steps = 2.0, 10
+    ratio, theta, r = _advected_mode(True, c, steps)
+    c0 = EXPLICIT_COURANT
+    G = (1 - c0 + c * np.exp(-1j * theta) + r * (2 * math.cos(theta) - 2)) / (1 + c - c0)
+    assert abs(G) < 1
+    assert abs(ratio - G ** steps) < 2e-3 * abs(G ** steps), (ratio, G ** steps)
+    # the explicit upwind at the same Courant number amplifies the mode: |1 - c + c e^-i theta| > 1
+    ratio_explicit, _, r = _advected_mode(False, c, steps)
+    G_explicit = 1 - c + c * np.exp(-1j * theta) + r * (2 * math.cos(theta) - 2)
+    assert abs(ratio_explicit - G_explicit ** steps) < 2e-3 * abs(G_explicit ** steps)
+    assert abs(ratio_explicit) > 1.5
+    # below c0 both are one scheme
+    same_implicit, _, _ = _advected_mode(True, 0.8, steps)
+    same_explicit, _, _ = _advected_mode(False, 0.8, steps)
+    assert same_implicit == same_explicit
+
+
+def test_cfl_above_one_needs_implicit_convection():
+    with pytest.raises(SceneError, match="numerics.cfl"):
+        Numerics(cfl=2.0)
+    with pytest.raises(SceneError, match="numerics.cfl"):
+        Numerics(cfl=5.0, implicit_convection=True)
+    assert Numerics(cfl=2.0, implicit_convection=True).cfl == 2.0
+    # a scene with sub-grid jets keeps the explicit convection (its torque ledger)
+    from reactor_designer.build import build_scene
+    from reactor_designer.templates import load_plant
+    scene = build_scene(load_plant("vortex_unit_gsvu80"))
+    with pytest.raises(SceneError, match="numerics.implicit_convection.*jets"):
+        dataclasses.replace(scene, numerics=dataclasses.replace(scene.numerics, implicit_convection=True))
 
 
 # ---------------------------------------------------------------- multigrid preconditioner

@@ -184,6 +184,35 @@ def test_summary_numbers_equal_what_results_h5_holds(base_run):
         assert f["parcels/offset"][-1] == f["parcels/x"].shape[0] > 0
 
 
+def test_time_step_limits_account_for_every_simulated_second(base_run):
+    """Each step's dt is booked to the limit that set it (solver.simulation.DT_LIMITS): the
+    columns add up to the simulated time, the summary's shares of the window to one, and its
+    mean dt is the window's time over its steps."""
+    from solver.simulation import DT_LIMITS
+    s = load(base_run)
+    with h5py.File(base_run / "results.h5", "r", libver="latest", swmr=True) as f:
+        t = f["series/time_s"][...]
+        booked = sum(f[f"series/dt_by_{k}_s"][...] for k in DT_LIMITS)
+        steps = f["series/steps"][...]
+    assert booked.sum() == pytest.approx(t[-1], rel=1e-12)
+    assert np.allclose(np.cumsum(booked), t, rtol=0, atol=1e-12)
+    win = np.where(t > s["averaging_window_s"][0] + 1e-12)[0]
+    ts = s["time_step"]
+    assert ts["mean_dt_s"] == pytest.approx((t[-1] - t[win[0] - 1]) / steps[win].sum(), rel=1e-12)
+    assert sum(ts["limits"].values()) == pytest.approx(1.0, rel=1e-12)
+    assert set(ts["limits"]) <= set(DT_LIMITS) and ts["limited_by"] == max(ts["limits"], key=ts["limits"].get)
+    dt_max = float(f_dt_max(s))
+    assert ts["mean_dt_s"] <= dt_max * (1 + 1e-12)
+    if ts["limits"].get("dt_max") == 1.0:
+        assert ts["mean_dt_s"] == pytest.approx(dt_max, rel=1e-12)
+
+
+def f_dt_max(summary):
+    """numerics.dt_max of the run's resolved plant, in seconds."""
+    from reactor_designer.units import to_si
+    return to_si(summary["provenance"]["plant_resolved"]["numerics"]["dt_max"], "time")
+
+
 def test_report_recomputes_the_same_summary(base_run, tmp_path):
     d = tmp_path / "copy"
     shutil.copytree(base_run, d)

@@ -20,11 +20,32 @@ mirrored ghost value half a cell behind the wall. Face kinds: interior faces are
 wall faces hold 0; inlet faces hold the interstitial inflow velocity G / (eps rho); outlet
 faces are solved with the half-cell gradient to the prescribed face pressure (with the flux
 form, ``solver.gas.momentum_flux``, gas drawn in there enters at the outlet's total pressure).
+
+Explicit upwind convection is stable while a face's Courant number ``c = dt sum_b |u_b| / h_b``
+(its own velocity along a, the transverse ones averaged to it) stays below 1, hence the
+step's gas CFL (``numerics.cfl``, 0.5 by default). With ``numerics.implicit_convection``
+the part of each face's convective rate beyond ``EXPLICIT_COURANT / dt`` is taken implicit
+in the face itself, its upwind neighbours lagged (point-implicit upwind, as SIMPLE's
+diagonal): ``a_f += eps rho s`` and ``rhs += eps rho s u^n`` with
+``s = max(0, sum_b |u_b| / h_b - EXPLICIT_COURANT / dt)``. The explicit part of the face's
+update then acts over ``dt / (1 + c - EXPLICIT_COURANT)``, whose Courant number
+``c / (1 + c - EXPLICIT_COURANT)`` is below 1 at any c: each new velocity is a convex
+combination of the old one and its upwind neighbours, so a step may exceed the explicit
+limit (``cfl`` up to 4) where fast gas is in a few cells (a fluidized bed's channels). Faces
+below the limit are as before; a steady state is unchanged; what a face above it gains is
+first order in time (for one Fourier mode of pure advection at Courant c the amplification
+is ``(1 - c0 + c e^(-i theta)) / (1 + c - c0)``, c0 = ``EXPLICIT_COURANT``,
+``tests/test_gas.py::test_implicit_convection_beyond_cfl``). The damping is not a flux:
+momentum is not conserved exactly in the faces it acts on (a scene with jets, whose torque
+ledger needs it, keeps the explicit convection).
 """
 
 import taichi as ti
 
 from ..grid import INTERIOR, INLET, OUTLET
+
+#: the face Courant number (sum over the axes) up to which the convection stays explicit
+EXPLICIT_COURANT = 0.9
 
 
 @ti.data_oriented
@@ -40,6 +61,8 @@ class MomentumPredictor:
     def __init__(self, fields, pressure=None):
         self.f = fields
         self.pressure = pressure
+        #: compiled in: the convection beyond EXPLICIT_COURANT point-implicit (module docstring)
+        self.implicit_convection = bool(getattr(fields.scene.numerics, "implicit_convection", False))
 
     @ti.func
     def face_value(self, a: ti.template(), I, b: ti.template(), step: ti.template(), wall_sign: ti.template()):
@@ -99,6 +122,17 @@ class MomentumPredictor:
         return eps * rho * conv
 
     @ti.func
+    def convective_rate(self, a: ti.template(), I, u0):
+        """sum_b |u_b| / h_b on face I of axis a (1/s): its own velocity along a, the others
+        averaged to the face; dt times it is the face's Courant number."""
+        h = ti.static(self.f.h)
+        rate = ti.abs(u0) / h[a]
+        for b in ti.static(range(3)):
+            if ti.static(b != a):
+                rate += ti.abs(self.transverse_velocity(a, b, I)) / h[b]
+        return rate
+
+    @ti.func
     def wall_flux(self, a: ti.template(), I, u0):
         """Momentum per unit volume the walls take through the convection of face I (the flux
         form's stair steps, ``solver.gas.momentum_flux``); none in the advective form."""
@@ -138,6 +172,10 @@ class MomentumPredictor:
                 a_f = eps * rho / dt + k
                 rhs = eps * rho * u0 / dt - self.convection(a, I, u0, eps, rho) + mu * eps * visc + \
                     eps * rho * g_a - eps * dpdx + kus
+                if ti.static(self.implicit_convection):
+                    beyond = eps * rho * ti.max(0.0, self.convective_rate(a, I, u0) - EXPLICIT_COURANT / dt)
+                    a_f += beyond
+                    rhs += beyond * u0
                 f.u_star[a][I] = rhs / a_f
                 f.d_coef[a][I] = eps / a_f
             elif kind == OUTLET:
