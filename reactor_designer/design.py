@@ -10,9 +10,9 @@ import math
 
 import numpy as np
 
-from . import design_gasifier, design_monitors, design_reactor, design_sections, design_vortex
 from solver.simulation import DT_LIMITS
 
+from . import design_gasifier, design_monitors, design_reactor, design_sections, design_vortex
 from .results import open_results, read_meta, read_series
 
 __all__ = ["batch_means_half_width", "dominant_frequency_Hz", "periodogram", "summarize", "aggregate_replicates", "HEADLINE"]

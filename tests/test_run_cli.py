@@ -201,13 +201,13 @@ def test_time_step_limits_account_for_every_simulated_second(base_run):
     assert ts["mean_dt_s"] == pytest.approx((t[-1] - t[win[0] - 1]) / steps[win].sum(), rel=1e-12)
     assert sum(ts["limits"].values()) == pytest.approx(1.0, rel=1e-12)
     assert set(ts["limits"]) <= set(DT_LIMITS) and ts["limited_by"] == max(ts["limits"], key=ts["limits"].get)
-    dt_max = float(f_dt_max(s))
+    dt_max = float(_dt_max_s(s))
     assert ts["mean_dt_s"] <= dt_max * (1 + 1e-12)
     if ts["limits"].get("dt_max") == 1.0:
         assert ts["mean_dt_s"] == pytest.approx(dt_max, rel=1e-12)
 
 
-def f_dt_max(summary):
+def _dt_max_s(summary):
     """numerics.dt_max of the run's resolved plant, in seconds."""
     from reactor_designer.units import to_si
     return to_si(summary["provenance"]["plant_resolved"]["numerics"]["dt_max"], "time")
