@@ -90,11 +90,16 @@ def _patches(plant, loc) -> list:
     return out
 
 
+def has_jet(loc) -> bool:
+    """Whether a gas inlet's location is a wall slot with ``angle_to_tangent``: a sub-grid jet."""
+    return loc.at == "wall" and loc.angle_to_tangent is not None and loc.port_area is not None
+
+
 def _jet(loc, k: int):
     """The jet of port k of a wall slot with ``angle_to_tangent`` (``solver.scene.Jet``), or
     None. The jet turns counter-clockwise seen from above (toward increasing azimuth), tilted
     inward from the wall's tangent by the angle: d = cos(a) t - sin(a) r."""
-    if loc.at != "wall" or loc.angle_to_tangent is None or loc.port_area is None:
+    if not has_jet(loc):
         return None
     az = loc.azimuth_rad() + 2 * math.pi * k / loc.count
     a = loc.angle_to_tangent

@@ -222,8 +222,8 @@ def cross_check(plant, raw: dict | None = None):
         _check_location(errors, plant, f"gas_inlets.{g.name}", g.location)
         if g.velocity is not None and g.location.port_area is None and g.location.at == "wall":
             errors.append((f"gas_inlets.{g.name}.velocity", "needs a port size (diameter, or width and height)", RAW))
-    jets = [g.name for g in plant.gas_inlets if g.location.at == "wall" and g.location.angle_to_tangent is not None
-            and g.location.port_area is not None]
+    from .build import has_jet
+    jets = [g.name for g in plant.gas_inlets if has_jet(g.location)]
     if jets and plant.numerics.implicit_convection:
         errors.append(("numerics.implicit_convection", f"cannot be used with the sub-grid jets of "
                        f"{', '.join(jets)}: their torque ledger needs the explicit convection (set it false)",
