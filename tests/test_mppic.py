@@ -311,3 +311,75 @@ def test_packing_correction_conserves_solids_momentum():
     change = (mass[:, None] * (v1 - v0)).sum(0)
     assert moved[0] > 0.05 * (mass * v0[:, 0]).sum()             # the correction acted
     assert np.all(np.abs(change) < 1e-6 * moved.max())             # f32 velocities: round-off
+
+
+def _trilinear_periodic_fraction(x, vol, h, shape):
+    """Solids fraction at the cell centres of a fully periodic grid, each parcel's volume
+    spread trilinearly over the eight centres around it (numpy, independent of the solver)."""
+    es = np.zeros(shape)
+    s = x / h - 0.5
+    i0 = np.floor(s).astype(int)
+    fr = s - i0
+    for c in range(8):
+        up = [(c >> b) & 1 for b in range(3)]
+        w = np.prod([fr[:, b] if up[b] else 1.0 - fr[:, b] for b in range(3)], axis=0)
+        idx = tuple((i0[:, b] + up[b]) % shape[b] for b in range(3))
+        np.add.at(es, idx, vol * w)
+    return es / np.prod(h)
+
+
+def test_collision_damping_relaxes_fluctuations_at_the_orourke_snider_rate():
+    """O'Rourke & Snider (2010) eq. 48 and the return to isotropy, each parcel against the
+    formulas evaluated here in numpy from the parcels alone: with no drag, gravity or
+    pressure gradient, one push scales each parcel's velocity fluctuation about its cell's
+    mean by 1 / (1 + dt/2 rate_a) times the isotropy's scale, rate_a = 16/sqrt(3 pi)
+    eta (1 - eta) eps_s sigma_a / r_32 g_0; each cell's solids momentum is unchanged."""
+    eps_cp, e = 0.6, 0.85
+    shape, h = (6, 6, 6), 0.01
+    sc = box_scene((0.06, 0.06, 0.06), shape, periodic=(True, True, True),
+                   physics=Physics(gravity=(0.0, 0.0, 0.0), mppic=MPPICParams(eps_cp=eps_cp, e_correction=e)),
+                   materials=(SolidsMaterial("glass", 2500.0, (400e-6,)),),
+                   initial_beds=(InitialBed("glass", 0.0, 0.06, 0.35),), numerics=Numerics(n_parcels=4000))
+    m = Model(sc)
+    m.initialize()
+    pc = m.parcels
+    n = pc.n
+    rng = np.random.default_rng(3)
+    v = rng.normal(0.0, 1.0, (n, 3)) * np.array([0.3, 0.1, 0.03]) + np.array([0.05, 0.0, -0.02])
+    pc.v.from_numpy(np.vstack([v, np.zeros((pc.capacity - n, 3))]).astype(np.float32))
+    pc.drag_rate.fill(0.0)                  # no drag impulse in this push
+    pc.acc.fill(0.0)
+    m.interphase.deposit(0.0)
+    dt = 4e-3
+    x = pc.x.to_numpy()[:n].astype(float)
+    v0 = pc.v.to_numpy()[:n].astype(float)
+    d = pc.d.to_numpy()[:n].astype(float)
+    w = pc.w.to_numpy()[:n].astype(float)
+    vol = w * np.pi / 6 * d ** 3
+    cell = np.floor(x / h).astype(int) % np.array(shape)
+    key = np.ravel_multi_index(cell.T, shape)
+    m.solids.push(dt)
+    v1 = pc.v.to_numpy()[:n].astype(float)
+
+    ncell = int(np.prod(shape))
+    sv = np.bincount(key, vol, ncell)
+    us = np.stack([np.bincount(key, vol * v0[:, a], ncell) for a in range(3)], 1) / sv[:, None]
+    var = np.maximum(np.stack([np.bincount(key, vol * v0[:, a] ** 2, ncell) for a in range(3)], 1)
+                     / sv[:, None] - us ** 2, 0.0)
+    r32 = 0.5 * np.bincount(key, w * d ** 3, ncell) / np.bincount(key, w * d ** 2, ncell)
+    es = _trilinear_periodic_fraction(x, vol, np.array([h, h, h]), shape).ravel()
+    g0 = np.maximum(eps_cp / np.maximum(eps_cp - es, 1e-4 * eps_cp), 1.0)
+    eta = (1 + e) / 2
+    k = 16 / np.sqrt(3 * np.pi) * eta * (1 - eta) * es / r32 * g0
+    factor = 1.0 / (1.0 + 0.5 * dt * k[:, None] * np.sqrt(var))
+    vbar = var.mean(1)
+    blend = np.minimum(dt * k * np.sqrt(vbar), 1.0)
+    factor *= np.clip(np.sqrt(((1 - blend[:, None]) * var + blend[:, None] * vbar[:, None]) / var), 0.8, 1.25)
+    expected = us[key] + (v0 - us[key]) * factor[key]
+    fluct = v0 - us[key]
+    assert np.all(np.bincount(key, minlength=ncell) > 1)
+    assert np.median(1 - factor[:, 0]) > 0.05                      # the damping acted
+    assert np.abs(v1 - expected).max() < 1e-5 * np.abs(fluct).max()
+    p0 = np.stack([np.bincount(key, vol * v0[:, a], ncell) for a in range(3)], 1)
+    p1 = np.stack([np.bincount(key, vol * v1[:, a], ncell) for a in range(3)], 1)
+    assert np.abs(p1 - p0).max() < 1e-5 * np.abs(p0).max()

@@ -51,7 +51,13 @@ def gidaspow(R: ti.template(), e, es, s, d, rg, mu, rp, delta):
     Sphericity: both branches use d = phi d_p (the Ergun surface-volume diameter), so the
     switch stays the published one for non-spherical powders too.
     """
-    return ti.select(e <= R(0.8), ergun_beta(R, e, es, s, d, rg, mu), wen_yu_beta(R, e, es, s, d, rg, mu))
+    # a branch, not ti.select: a dense parcel does not pay the Wen-Yu branch's two powers
+    beta = R(0.0)
+    if e <= R(0.8):
+        beta = ergun_beta(R, e, es, s, d, rg, mu)
+    else:
+        beta = wen_yu_beta(R, e, es, s, d, rg, mu)
+    return beta
 
 
 @ti.func
@@ -83,7 +89,11 @@ def syamlal_obrien(R: ti.template(), e, es, s, d, rg, mu, rp, delta):
     """
     re = ti.max(rg * d * s / mu, R(RE_MIN))
     a = e ** R(4.14)
-    b = ti.select(e <= R(0.85), R(0.8) * e ** R(1.28), e ** R(2.65))
+    b = R(0.0)
+    if e <= R(0.85):      # a branch, not ti.select: one power, not two
+        b = R(0.8) * e ** R(1.28)
+    else:
+        b = e ** R(2.65)
     q = R(0.12) * re * (2 * b - a) + a * a
     root = ti.sqrt(R(0.0036) * re * re + q)
     vr = R(0.5) * (a + q / (root + R(0.06) * re))

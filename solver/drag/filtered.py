@@ -178,13 +178,17 @@ def gao2018(R: ti.template(), e, es, s, d, rg, mu, rp, delta):
     p = es
     p2 = p * p
     idl = R(1.0) / dstar
-    poly = R(P[0]) + p * (R(P[1]) + p * (R(P[2]) + p * (R(P[3]) + p * R(P[4]))))
-    alpha = (poly * (1 - ti.exp(R(-300.0) * p)) / (1 + ti.exp(R(100.0) * (p - R(0.55))))
-             * (1 + R(P[6]) * idl + R(P[5]) * idl * idl) * (1 + R(P[7]) / (vstar * vstar)))
     v0 = ((R(P[8]) + R(P[9]) * p) / (p ** R(P[10]) + R(0.01))
           * (1 + R(P[11]) * idl + R(P[12]) * idl * idl))
-    n = (R(P[13]) + R(P[14]) * p + R(P[15]) * p2) * (1 + R(P[17]) * idl + R(P[16]) * idl * idl)
-    pot = -alpha * ti.max(vstar - v0, R(0.0)) ** n
-    pot = ti.min(ti.max(pot, R(-73.6827)), R(73.6827))
-    hh = ti.select(vstar < v0, R(0.0), ti.max(R(0.95) * (1 - ti.exp(pot)), R(0.0)))
+    hh = R(0.0)
+    if vstar >= v0:
+        # a branch (not ti.select): below v0 a parcel skips the correction's three
+        # exponentials and its power
+        poly = R(P[0]) + p * (R(P[1]) + p * (R(P[2]) + p * (R(P[3]) + p * R(P[4]))))
+        alpha = (poly * (1 - ti.exp(R(-300.0) * p)) / (1 + ti.exp(R(100.0) * (p - R(0.55))))
+                 * (1 + R(P[6]) * idl + R(P[5]) * idl * idl) * (1 + R(P[7]) / (vstar * vstar)))
+        n = (R(P[13]) + R(P[14]) * p + R(P[15]) * p2) * (1 + R(P[17]) * idl + R(P[16]) * idl * idl)
+        pot = -alpha * (vstar - v0) ** n
+        pot = ti.min(ti.max(pot, R(-73.6827)), R(73.6827))
+        hh = ti.max(R(0.95) * (1 - ti.exp(pot)), R(0.0))
     return (1 - hh) * wen_yu_beta(R, e, es, s, d, rg, mu)

@@ -20,9 +20,12 @@ def of_ergun_wen_yu(R: ti.template(), e, es, s, d, rg, mu, rp, delta):
     Validity as ``gidaspow``.
     """
     re = ti.max(rg * d * s / mu, R(RE_MIN))
-    k_ergun = (150 * es / e + R(1.75) * re) * mu / (e * d * d)
-    k_wy = R(0.75) * cdre_schiller_naumann(R, ti.max(e * re, R(RE_MIN))) * mu * e ** R(-2.65) / (e * d * d)
-    return e * es * ti.select(e < R(0.8), k_ergun, k_wy)
+    k = R(0.0)
+    if e < R(0.8):        # a branch, not ti.select: a dense parcel skips Wen-Yu's powers
+        k = (150 * es / e + R(1.75) * re) * mu / (e * d * d)
+    else:
+        k = R(0.75) * cdre_schiller_naumann(R, ti.max(e * re, R(RE_MIN))) * mu * e ** R(-2.65) / (e * d * d)
+    return e * es * k
 
 
 @ti.func

@@ -75,6 +75,9 @@ class HeatTransfer(Effect):
         self._k_sum = ti.field(f64, shape=self.gas.shape)
         self._kt_sum = ti.field(f64, shape=self.gas.shape)
         self._T_lin = ti.field(f64, shape=self.gas.shape)
+        # per cell, the gas's part of the Ranz-Marshall conductance (``_film_properties``):
+        # eps_g rho_g / mu_g, 0.6 Pr^(1/3), k_g; computed once a cell, not once a parcel
+        self._film = ti.Vector.field(3, f32, shape=self.gas.shape)
         self.wall = scene.physics.wall_thermal
         self.has_walls = self.wall.mode != "adiabatic"
         self.fixed_wall_temperature = self.wall.mode == "temperature"
@@ -120,6 +123,7 @@ class HeatTransfer(Effect):
         self._temperature_from_enthalpy()
         self._clear_sums()
         if n:
+            self._film_properties()
             self._exchange_deposit(n, dt)
         self._gas_update(dt)
         if n:
@@ -163,22 +167,33 @@ class HeatTransfer(Effect):
         return u
 
     @ti.kernel
-    def _exchange_deposit(self, n: ti.i32, dt: f64):
+    def _film_properties(self):
+        """Per gas cell: eps_g rho_g / mu_g (Re_p per unit slip and diameter), 0.6 Pr^(1/3)
+        and k_g at the cell's temperature and composition (``_film``)."""
         g = self.gas
+        ti.loop_config(serialize=g.serial)
+        for I in ti.grouped(ti.ndrange(*g.shape)):
+            out = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+            if g.fluid[I]:
+                T_g = self.temperature[I]
+                mu = self.thermo.viscosity(T_g)
+                k_g = self.thermo.conductivity(T_g)
+                cp_g = self.thermo.heat_capacity(self.thermo.Y(I), T_g)
+                out = ti.cast(ti.Vector([g.eps_g[I] * g.rho[I] / mu, 0.6 * ti.pow(cp_g * mu / k_g, 1.0 / 3.0), k_g]), f32)
+            self._film[I] = out
+
+    @ti.kernel
+    def _exchange_deposit(self, n: ti.i32, dt: f64):
         for p in range(n):
             if self.pc.cell[p] >= 0:
                 I = self.ip.own_cell(self.pc.x[p])
-                T_g = self.temperature[I]
-                y = self.thermo.Y(I)
-                mu = self.thermo.viscosity(T_g)
-                k_g = self.thermo.conductivity(T_g)
-                cp_g = self.thermo.heat_capacity(y, T_g)
+                film = ti.cast(self._film[I], f64)
                 d = ti.cast(self.pc.d[p], f64)
                 w = ti.cast(self.pc.w[p], f64)
                 slip = (self._gas_velocity(I) - ti.cast(self.pc.v[p], f64)).norm()
-                re = g.eps_g[I] * g.rho[I] * slip * d / mu
-                nu = 2.0 + 0.6 * ti.sqrt(re) * ti.pow(cp_g * mu / k_g, 1.0 / 3.0)
-                ha = w * nu * k_g * math.pi * d
+                re = film[0] * slip * d
+                nu = 2.0 + film[1] * ti.sqrt(re)
+                ha = w * nu * film[2] * math.pi * d
                 mc = w * ti.cast(self.pc.rho[p], f64) * (math.pi / 6.0) * d ** 3 * ti.cast(self.c_parcel[p], f64)
                 kp = ha * mc / (mc + dt * ha)
                 self._ha[p] = ti.cast(ha, f32)

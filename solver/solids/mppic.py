@@ -105,6 +105,11 @@ class MPPIC(PackingCorrection):
         mats = scene.materials
         self.sphericity = float(mats[0].sphericity) if mats else 1.0
         self.tau = ti.field(f64, shape=gas.shape)
+        # per cell, for the push's collision damping and return to isotropy (items 4-5 above):
+        # the cell's mean solids velocity (0-2) and the factor the step scales each
+        # direction's velocity fluctuation about it by (3-5); both common to the cell's
+        # parcels, so computed once a cell (``_fluctuation_factors``), not once a parcel
+        self.fluct_cell = ti.Vector.field(6, f32, shape=gas.shape if self.damping else (1, 1, 1))
         # the step's sums over parcels that the packing correction's scatter makes per block
         # of parcels (``Interphase.scatter``: one entry per thread there, read as their sum)
         blocks = parcels.partition.blocks
@@ -232,14 +237,13 @@ class MPPIC(PackingCorrection):
         dtf = ti.cast(dt, f32)
         eps_cp = ti.cast(self.eps_cp, f32)
         enp1 = ti.cast(1.0 + self.e_corr, f32)
-        damp_fac = ti.cast(self.damp_factor, f32)
         hmin = ti.static(g.travel_h)
         for p in range(n):
             if pc.cell[p] >= 0:
                 x = pc.x[p]
                 v = pc.v[p]
                 d = pc.d[p]
-                rp = pc.rho[p]
+                rp = ti.cast(pc.rho[p], f32)     # f64 in reactive scenes (coke), f32 arithmetic here
                 own = ip.own_cell(x)
                 ug = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                 gp = ti.Vector([0.0, 0.0, 0.0], dt=f32)
@@ -267,11 +271,6 @@ class MPPIC(PackingCorrection):
                 ap = pc.acc[p]
                 acc_drag = ti.cast(Dd * (ug - v - dtf * ap) / (1.0 + dtf * Dd), f32)
                 vt = v + dtf * (acc + acc_drag)
-                es_c = ti.cast(ip.eps_s[own], f32)
-                vol_c = ip.s_vol[own]
-                us = ti.Vector([0.0, 0.0, 0.0], dt=f32)
-                if vol_c > 0.0:
-                    us = ti.cast(ip.s_vol_v[own] / vol_c, f32)
                 if ti.static(not self.implicit):
                     # bounded stress-driven correction (Snider 2001, eqs. 39-41)
                     es_p = ti.cast(ip.interp_cell(ip.eps_s, x, own), f32)
@@ -291,39 +290,16 @@ class MPPIC(PackingCorrection):
                         if dsn.norm() > 0.0:
                             m_p = self._mass(p)
                             self.stress_impulse[0] += m_p * ti.cast(dsn, f64)
-                # collision damping and return to isotropy
+                # collision damping and return to isotropy: the cell's factors
+                # (``_fluctuation_factors``) act on the parcel's fluctuation about its cell's
+                # mean at the start of the step, so they move no momentum: the cell's mean
+                # keeps the acceleration drag and gravity gave it (relaxing the new velocity
+                # to the old mean would hold a dense cell up against gravity)
                 if ti.static(self.damping):
-                    cnt = ip.count[own]
-                    if cnt > 1:
-                        mean_v2 = ti.cast(ip.s_vol_v2[own] / vol_c, f32)
-                        var = ti.max(mean_v2 - us * us, 0.0)
-                        r32 = ti.cast(0.5 * ip.s_wd3[own] / ip.s_wd2[own], f32)
-                        g0 = eps_cp / ti.max(eps_cp - es_c, 1e-4 * eps_cp)
-                        if g0 < 1.0:
-                            g0 = 1.0
-                        # both act on the parcel's fluctuation about its cell's mean at the
-                        # start of the step, with factors common to the cell, so they move no
-                        # momentum: the cell's mean keeps the acceleration drag and gravity
-                        # gave it (relaxing the new velocity to the old mean would hold a
-                        # dense cell up against gravity)
-                        fl = v - us
-                        fl_new = fl
-                        for a in ti.static(range(3)):
-                            rate = damp_fac * es_c * ti.sqrt(var[a]) / r32 * g0
-                            r = ti.cast(0.5 * dtf * rate, f32)
-                            fl_new[a] = ti.cast(fl[a] / (1.0 + r), f32)
-                        if ti.static(self.isotropy):
-                            vbar = (var[0] + var[1] + var[2]) / 3.0
-                            rate_m = damp_fac * es_c * ti.sqrt(vbar) / r32 * g0
-                            fblend = ti.min(dtf * rate_m, 1.0)
-                            for a in ti.static(range(3)):
-                                # a deterministic rescaling of the fluctuation; bounded, since a
-                                # nearly still direction cannot take the energy of the others at once
-                                if var[a] > 1e-12:
-                                    scale = ti.sqrt(((1.0 - fblend) * var[a] + fblend * vbar) / var[a])
-                                    scale = ti.min(ti.max(scale, 0.8), 1.25)
-                                    fl_new[a] *= ti.cast(scale, f32)
-                        vt += fl_new - fl
+                    fc = self.fluct_cell[own]
+                    for a in ti.static(range(3)):
+                        fl = v[a] - fc[a]
+                        vt[a] += fl * fc[3 + a] - fl
                 pc.drag_rate[p] = ti.cast(D, f32)
                 if not (ti.abs(vt).max() < 1e30):       # catches NaN and inf: the step is refused
                     self.nonfinite[None] += 1
@@ -346,11 +322,57 @@ class MPPIC(PackingCorrection):
                     ti.atomic_max(self.max_speed[None], sp)
                     ti.atomic_max(self.max_travel[None], sp * dt / hmin)
 
+    @ti.kernel
+    def _fluctuation_factors(self, dt: ti.f64):
+        """Per cell, from the deposit's statistics: the mean solids velocity and the factor of
+        each direction's velocity fluctuation in a step of dt (``fluct_cell``). Damping
+        (O'Rourke & Snider 2010, eq. 48), implicit: ``1 / (1 + dt/2 rate_a)``, ``rate_a =
+        damp_factor eps_s sigma_a / r_32 g_0``; return to isotropy (deterministic, after
+        O'Rourke & Snider 2012): each direction's variance blended toward the mean of the
+        three at ``min(dt rate, 1)``, its scale kept within [0.8, 1.25] (a nearly still
+        direction cannot take the energy of the others at once). A cell of one parcel or none
+        keeps factors 1."""
+        ip = self.ip
+        dtf = ti.cast(dt, f32)
+        eps_cp = ti.cast(self.eps_cp, f32)
+        damp_fac = ti.cast(self.damp_factor, f32)
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.fluct_cell.shape)):
+            out = ti.Vector([0.0, 0.0, 0.0, 1.0, 1.0, 1.0], dt=f32)
+            vol_c = ip.s_vol[I]
+            if ip.count[I] > 1 and vol_c > 0.0:
+                us = ti.cast(ip.s_vol_v[I] / vol_c, f32)
+                es_c = ti.cast(ip.eps_s[I], f32)
+                mean_v2 = ti.cast(ip.s_vol_v2[I] / vol_c, f32)
+                var = ti.max(mean_v2 - us * us, 0.0)
+                r32 = ti.cast(0.5 * ip.s_wd3[I] / ip.s_wd2[I], f32)
+                g0 = eps_cp / ti.max(eps_cp - es_c, 1e-4 * eps_cp)
+                if g0 < 1.0:
+                    g0 = 1.0
+                fac = ti.Vector([1.0, 1.0, 1.0], dt=f32)
+                for a in ti.static(range(3)):
+                    rate = damp_fac * es_c * ti.sqrt(var[a]) / r32 * g0
+                    fac[a] = ti.cast(1.0 / (1.0 + 0.5 * dtf * rate), f32)
+                if ti.static(self.isotropy):
+                    vbar = (var[0] + var[1] + var[2]) / 3.0
+                    rate_m = damp_fac * es_c * ti.sqrt(vbar) / r32 * g0
+                    fblend = ti.min(dtf * rate_m, 1.0)
+                    for a in ti.static(range(3)):
+                        if var[a] > 1e-12:
+                            scale = ti.sqrt(((1.0 - fblend) * var[a] + fblend * vbar) / var[a])
+                            fac[a] *= ti.cast(ti.min(ti.max(scale, 0.8), 1.25), f32)
+                for a in ti.static(range(3)):
+                    out[a] = us[a]
+                    out[3 + a] = fac[a]
+            self.fluct_cell[I] = out
+
     def push(self, dt: float):
         self.max_speed[None] = 0.0
         self.max_travel[None] = 0.0
         self.nonfinite[None] = 0
         if self.pc.n:
+            if self.damping:
+                self._fluctuation_factors(dt)
             self._push(self.pc.n, dt)
 
 
