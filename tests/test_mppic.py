@@ -281,16 +281,24 @@ def test_parcels_leaving_through_the_outlet_are_all_counted():
     assert m.parcels.mass_kg() + m.solids_out_kg == pytest.approx(mass0, rel=1e-9)
 
 
+def _periodic_glass_box(side_m, cells, fraction, n_parcels, mppic):
+    """An initialised model of a fully periodic cube (``cells`` per side, no gravity) filled
+    with 400 um glass at solids fraction ``fraction``."""
+    sc = box_scene((side_m, side_m, side_m), (cells, cells, cells), periodic=(True, True, True),
+                   physics=Physics(gravity=(0.0, 0.0, 0.0), mppic=mppic),
+                   materials=(SolidsMaterial("glass", 2500.0, (400e-6,)),),
+                   initial_beds=(InitialBed("glass", 0.0, side_m, fraction),),
+                   numerics=Numerics(n_parcels=n_parcels))
+    m = Model(sc)
+    m.initialize()
+    return m
+
+
 def test_packing_correction_conserves_solids_momentum():
     """Contacts are internal forces: in a fully periodic box (no walls) the packing
     correction of a dense cluster running into resting solids changes velocities a lot but
     leaves the solids' total momentum as it was, to round-off."""
-    sc = box_scene((0.08, 0.08, 0.08), (8, 8, 8), periodic=(True, True, True),
-                   physics=Physics(gravity=(0.0, 0.0, 0.0), mppic=MPPICParams(eps_cp=0.6)),
-                   materials=(SolidsMaterial("glass", 2500.0, (400e-6,)),),
-                   initial_beds=(InitialBed("glass", 0.0, 0.08, 0.3),), numerics=Numerics(n_parcels=6000))
-    m = Model(sc)
-    m.initialize()
+    m = _periodic_glass_box(0.08, 8, 0.3, 6000, MPPICParams(eps_cp=0.6))
     pc = m.parcels
     n = pc.n
     x, v = pc.x.to_numpy(), pc.v.to_numpy()
@@ -336,12 +344,7 @@ def test_collision_damping_relaxes_fluctuations_at_the_orourke_snider_rate():
     eta (1 - eta) eps_s sigma_a / r_32 g_0; each cell's solids momentum is unchanged."""
     eps_cp, e = 0.6, 0.85
     shape, h = (6, 6, 6), 0.01
-    sc = box_scene((0.06, 0.06, 0.06), shape, periodic=(True, True, True),
-                   physics=Physics(gravity=(0.0, 0.0, 0.0), mppic=MPPICParams(eps_cp=eps_cp, e_correction=e)),
-                   materials=(SolidsMaterial("glass", 2500.0, (400e-6,)),),
-                   initial_beds=(InitialBed("glass", 0.0, 0.06, 0.35),), numerics=Numerics(n_parcels=4000))
-    m = Model(sc)
-    m.initialize()
+    m = _periodic_glass_box(0.06, shape[0], 0.35, 4000, MPPICParams(eps_cp=eps_cp, e_correction=e))
     pc = m.parcels
     n = pc.n
     rng = np.random.default_rng(3)
