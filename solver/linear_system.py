@@ -40,6 +40,7 @@ class FaceSystem:
         self.rz = ti.field(f64, shape=())       # r.z of the last direction
         self.rz_new = ti.field(f64, shape=())
         self.dq = ti.field(f64, shape=())       # d.A d of the current direction
+        self.partial = ti.field(f64, shape=runtime.grid_row_chunks())   # the chunks' sums (sum_cells)
         fshape = [tuple(n[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
         self.cf = [ti.field(f64, shape=fshape[a]) for a in range(3)]
         self.preconditioner = preconditioner
@@ -91,7 +92,7 @@ class FaceSystem:
     @ti.kernel
     def start(self) -> ti.f64:
         """x = 0, r = b; returns sum |r|."""
-        s = sum_cells(self.shape, self.serial, self._start_cell, 0)
+        s = sum_cells(self.shape, self.serial, self._start_cell, 0, self.partial)
         return s
 
     @ti.func
@@ -104,7 +105,7 @@ class FaceSystem:
         """q = A d, alpha = r.z / d.q, x += alpha d, r -= alpha q; returns sum |r|, or -1
         (and changes nothing) where d.q <= 0."""
         self._apply(self.d, self.q)
-        self.dq[None] = sum_cells(self.shape, self.serial, self._dot_cell, ti.static((self.d, self.q)))
+        self.dq[None] = sum_cells(self.shape, self.serial, self._dot_cell, ti.static((self.d, self.q)), self.partial)
         # the update and its norm as one flat loop: measured faster than by rows (a reduction
         # with stores; the rows' form runs it at about half the speed)
         s = 0.0
@@ -132,7 +133,7 @@ class FaceSystem:
     def true_residual(self) -> ti.f64:
         """r = b - A x from scratch on gas cells; returns sum |r|."""
         self._apply(self.x, self.q)
-        s = sum_cells(self.shape, self.serial, self._residual_cell, 0)
+        s = sum_cells(self.shape, self.serial, self._residual_cell, 0, self.partial)
         return s
 
     @ti.kernel
@@ -144,7 +145,7 @@ class FaceSystem:
             ti.loop_config(serialize=self.serial)
             for I in ti.grouped(ti.ndrange(*self.shape)):
                 self.z[I] = self.r[I] / self.diag[I]
-        self.rz_new[None] = sum_cells(self.shape, self.serial, self._dot_cell, ti.static((self.r, self.z)))
+        self.rz_new[None] = sum_cells(self.shape, self.serial, self._dot_cell, ti.static((self.r, self.z)), self.partial)
         for_cells(self.shape, self.serial, self._direction_cell, first)
         self.rz[None] = self.rz_new[None]
 

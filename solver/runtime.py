@@ -191,6 +191,23 @@ def outer_axis_loops() -> bool:
     return key is None or key[0] == "cpu"
 
 
+def grid_row_chunks() -> int:
+    """How many tasks a parallel grid loop on the CPU is cut into (``solver.cell_loops``): two
+    per thread, so that a loop whose first axis is short (37 or 40 cells: one Taichi task,
+    one thread) keeps every thread busy. ``$REACTOR_DESIGNER_GRID_CHUNKS`` sets it (1: one
+    task, the loop over the first axis alone)."""
+    key = _state["arch"]
+    threads = (key[1] if key is not None else None) or os.cpu_count() or 1
+    raw = os.environ.get("REACTOR_DESIGNER_GRID_CHUNKS")
+    if raw is not None:
+        try:
+            return max(1, int(raw))
+        except ValueError:
+            raise ValueError(f"REACTOR_DESIGNER_GRID_CHUNKS: {raw!r} is not a whole number "
+                             f"(1 runs a grid loop as one task; default two per thread)") from None
+    return 2 * int(threads)
+
+
 def serial_scatter() -> bool:
     """Whether the parcel-to-grid scatters (deposition) should run on one thread: on the CPU
     backend with fewer than ``PARALLEL_SCATTER_THREADS`` threads, never on the GPU."""

@@ -51,6 +51,7 @@ class _Level:
     def __init__(self, shape, periodic):
         self.shape = tuple(shape)
         self.periodic = tuple(periodic)
+        self.wraps = any(self.periodic)
         self.serial = runtime.serial_loops(shape[0] * shape[1] * shape[2])
         self.x = ti.field(f64, shape=shape)
         self.b = ti.field(f64, shape=shape)
@@ -90,7 +91,6 @@ class Multigrid:
             self.levels.append(_Level(shape, periodic))
         n = len(self.levels)
         self.coarsest = self.levels[-1]
-        self._all = tuple(range(n))
         self._down = tuple(range(n - 1))                # levels that smooth and restrict
         self._up = tuple(reversed(range(n - 1)))        # ... and, back up, prolong and smooth
 
@@ -168,13 +168,28 @@ class Multigrid:
                 lv.diag[I] = 1.0
 
     @ti.kernel
-    def setup(self):
-        """The levels' operators from the solver's diagonal and face coefficients."""
+    def _setup_fine(self):
         self._fine_operator(self.level0)
-        for lvl in ti.static(self._down):
-            self._coarsen(self.levels[lvl], self.levels[lvl + 1], self.factors[lvl])
-        for lvl in ti.static(self._all):
-            self._fix_empty(self.levels[lvl])
+        if ti.static(len(self.levels) == 1):
+            self._fix_empty(self.level0)
+
+    @ti.kernel
+    def _setup_coarse(self, lvl: ti.template()):
+        """Level ``lvl + 1`` from level ``lvl``, then the empty cells of ``lvl`` (after, so
+        that their placeholder diagonal stays out of the coarse sums)."""
+        self._coarsen(self.levels[lvl], self.levels[lvl + 1], self.factors[lvl])
+        self._fix_empty(self.levels[lvl])
+        if ti.static(lvl + 2 == len(self.levels)):
+            self._fix_empty(self.levels[lvl + 1])
+
+    def setup(self):
+        """The levels' operators from the solver's diagonal and face coefficients: one kernel
+        a level (Taichi's compile time grows faster than linearly with a kernel's loops: as
+        one kernel the set-up of the 1e6 bench grid's five levels took 18-25 s to compile, so
+        6.6 s; it runs once a solve, so the extra launches cost little)."""
+        self._setup_fine()
+        for lvl in self._down:
+            self._setup_coarse(lvl)
 
     # ------------------------------------------------------------------ cycle
     @ti.func
@@ -226,21 +241,38 @@ class Multigrid:
             self._copy(lv, lv.t, lv.x)
 
     @ti.func
+    def _residual_cell(self, I, ctx: ti.template()):
+        lv, = ti.static(ctx)
+        lv.t[I] = lv.b[I] - lv.diag[I] * lv.x[I] + self._offdiag(lv, lv.x, I)
+
+    @ti.func
     def _restrict_cell(self, J, ctx: ti.template()):
-        lv, coarse, fac = ti.static(ctx)
+        lv, coarse, fac, stored = ti.static(ctx)
         s = 0.0
         for d in ti.static(_offsets(fac)):
             I = J * ti.Vector(fac) + ti.Vector(d)
             if _inside(I, lv.shape):
-                s += lv.b[I] - lv.diag[I] * lv.x[I] + self._offdiag(lv, lv.x, I)
+                if ti.static(stored):
+                    s += lv.t[I]
+                else:
+                    s += lv.b[I] - lv.diag[I] * lv.x[I] + self._offdiag(lv, lv.x, I)
         coarse.b[J] = s
 
     @ti.func
     def _restrict_residual(self, lv: ti.template(), coarse: ti.template(), fac: ti.template()):
         """The coarse right-hand side: each coarse cell sums its aggregate's fine residuals
         (gathered: no atomics, a fixed order; 4.7x faster than the atomic scatter on 40 x 40 x
-        200 cells, 2 threads); one thread or many as the fine level, whose cells are the work."""
-        for_cells(coarse.shape, lv.serial, self._restrict_cell, ti.static((lv, coarse, fac)))
+        200 cells, 2 threads). The fine residual is first stored in ``lv.t`` (free after the
+        smoothing) and the gather adds eight values: the same arithmetic, and the gather's
+        eight unrolled stencils made the V-cycle on the 1e6 bench grid take 120 s to compile
+        (25 s so; an empty kernel cache, another job on the 2-core VM). A level periodic
+        along some axis keeps the fused form: there the stored one took 222 s to compile
+        (the 4 x 3 x 40 periodic grid of the tests; 15 s fused), the time going to LLVM's
+        code generation."""
+        stored = ti.static(not lv.wraps)
+        if ti.static(stored):
+            for_cells(lv.shape, lv.serial, self._residual_cell, ti.static((lv,)))
+        for_cells(coarse.shape, lv.serial, self._restrict_cell, ti.static((lv, coarse, fac, stored)))
 
     @ti.func
     def _prolong_cell(self, I, ctx: ti.template()):
