@@ -51,7 +51,7 @@ class _Level:
     def __init__(self, shape, periodic):
         self.shape = tuple(shape)
         self.periodic = tuple(periodic)
-        self.wraps = any(self.periodic)
+        self.fused_restriction = any(self.periodic) or min(self.shape) == 1   # see _restrict_residual
         self.serial = runtime.serial_loops(shape[0] * shape[1] * shape[2])
         self.x = ti.field(f64, shape=shape)
         self.b = ti.field(f64, shape=shape)
@@ -265,11 +265,11 @@ class Multigrid:
         200 cells, 2 threads). The fine residual is first stored in ``lv.t`` (free after the
         smoothing) and the gather adds eight values: the same arithmetic, and the gather's
         eight unrolled stencils made the V-cycle on the 1e6 bench grid take 120 s to compile
-        (25 s so; an empty kernel cache, another job on the 2-core VM). A level periodic
-        along some axis keeps the fused form: there the stored one took 222 s to compile
-        (the 4 x 3 x 40 periodic grid of the tests; 15 s fused), the time going to LLVM's
-        code generation."""
-        stored = ti.static(not lv.wraps)
+        (25 s so; an empty kernel cache, another job on the 2-core VM). A level periodic or
+        one cell thick keeps the fused form: stored, LLVM took 222 s on the tests' 4 x 3 x 40
+        periodic grid (15 s fused) and over 150 s on their 6 x 1 x 30 gasifier slice (7.6 s
+        fused)."""
+        stored = ti.static(not lv.fused_restriction)
         if ti.static(stored):
             for_cells(lv.shape, lv.serial, self._residual_cell, ti.static((lv,)))
         for_cells(coarse.shape, lv.serial, self._restrict_cell, ti.static((lv, coarse, fac, stored)))
