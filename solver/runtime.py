@@ -191,21 +191,30 @@ def outer_axis_loops() -> bool:
     return key is None or key[0] == "cpu"
 
 
+def _threads() -> int:
+    """The CPU threads Taichi was given (all cores where ``init`` named none, or before it)."""
+    key = _state["arch"]
+    return max(1, int((key[1] if key is not None else None) or os.cpu_count() or 1))
+
+
+def _env_count(name: str, default: int, meaning: str) -> int:
+    """A whole number of at least 1 from ``$name``, else ``default``; a clear error otherwise."""
+    raw = os.environ.get(name)
+    if raw is None:
+        return default
+    try:
+        return max(1, int(raw))
+    except ValueError:
+        raise ValueError(f"{name}: {raw!r} is not a whole number ({meaning})") from None
+
+
 def grid_row_chunks() -> int:
     """How many tasks a parallel grid loop on the CPU is cut into (``solver.cell_loops``): two
     per thread, so that a loop whose first axis is short (37 or 40 cells: one Taichi task,
     one thread) keeps every thread busy. ``$REACTOR_DESIGNER_GRID_CHUNKS`` sets it (1: one
     task, the loop over the first axis alone)."""
-    key = _state["arch"]
-    threads = (key[1] if key is not None else None) or os.cpu_count() or 1
-    raw = os.environ.get("REACTOR_DESIGNER_GRID_CHUNKS")
-    if raw is not None:
-        try:
-            return max(1, int(raw))
-        except ValueError:
-            raise ValueError(f"REACTOR_DESIGNER_GRID_CHUNKS: {raw!r} is not a whole number "
-                             f"(1 runs a grid loop as one task; default two per thread)") from None
-    return 2 * int(threads)
+    return _env_count("REACTOR_DESIGNER_GRID_CHUNKS", 2 * _threads(),
+                      "1 runs a grid loop as one task; default two per thread")
 
 
 def serial_scatter() -> bool:
@@ -216,8 +225,7 @@ def serial_scatter() -> bool:
         return True
     if key[0] != "cpu":
         return False
-    threads = key[1] or os.cpu_count() or 1
-    return threads < PARALLEL_SCATTER_THREADS
+    return _threads() < PARALLEL_SCATTER_THREADS
 
 
 def scatter_blocks() -> int:
@@ -228,14 +236,7 @@ def scatter_blocks() -> int:
     key = _state["arch"]
     if key is None or not serial_scatter():
         return 1
-    raw = os.environ.get("REACTOR_DESIGNER_SCATTER_BLOCKS")
-    if raw is not None:
-        try:
-            return max(1, int(raw))
-        except ValueError:
-            raise ValueError(f"REACTOR_DESIGNER_SCATTER_BLOCKS: {raw!r} is not a whole number "
-                             f"(1 keeps the scatters on one thread)") from None
-    return max(1, int(key[1] or os.cpu_count() or 1))
+    return _env_count("REACTOR_DESIGNER_SCATTER_BLOCKS", _threads(), "1 keeps the scatters on one thread")
 
 
 def current() -> dict | None:
