@@ -90,6 +90,22 @@ class GridGeometry:
     def fluid_volume_m3(self) -> float:
         return float(self.fluid.sum()) * self.grid.cell_volume
 
+    @property
+    def deep(self) -> np.ndarray:
+        """Bool per cell: the cell and its 26 neighbours are gas cells inside the grid, none
+        reached across a periodic face. A parcel in such a cell has every corner of its
+        trilinear stencils (cell-centred, and face-centred on each axis) in the gas, unwrapped,
+        so the interpolation and the deposit index them without the fold
+        (``Interphase.corner_cell``, ``face_corner``): the same corners, found faster."""
+        f = np.pad(np.asarray(self.fluid, dtype=bool), 1)
+        nx, ny, nz = self.fluid.shape
+        out = np.ones((nx, ny, nz), dtype=bool)
+        for i in range(3):
+            for j in range(3):
+                for k in range(3):
+                    out &= f[i:i + nx, j:j + ny, k:k + nz]
+        return out
+
     def patch(self, name: str) -> Patch:
         for p in self.patches:
             if p.name == name:

@@ -142,12 +142,17 @@ class Interphase:
     @ti.func
     def corner_cell(self, i0, fr, own, c):
         """Cell and trilinear weight of corner c (0..7) of the cell-centred stencil
-        ``i0``, ``fr`` (``stencil_base(x, -1)``); a corner outside the gas folds onto ``own``."""
+        ``i0``, ``fr`` (``stencil_base(x, -1)``); a corner outside the gas folds onto ``own``.
+        In a deep cell (``GasFields.deep``: no corner can be outside) the corner is its own
+        index, unchecked."""
         g = self.g
         J, wgt = self.stencil_corner(i0, fr, c)
-        K, inside = g.wrap_cell(J)
-        if not inside or g.fluid[K] == 0:
-            K = own
+        K = J
+        if g.deep[own] == 0:
+            Kw, inside = g.wrap_cell(J)
+            if not inside or g.fluid[Kw] == 0:
+                Kw = own
+            K = Kw
         return K, wgt
 
     @ti.func
@@ -191,17 +196,21 @@ class Interphase:
     def face_corner(self, a: ti.template(), i0, fr, own, c):
         """Face of axis a and trilinear weight of corner c (0..7) of the face-centred stencil
         ``i0``, ``fr`` (``stencil_base(x, a)``); a corner face outside the gas folds onto the
-        own cell's faces."""
+        own cell's faces; in a deep cell (``GasFields.deep``) none can be, and the corner
+        is its own index, unchecked."""
         g = self.g
         ea = ti.Vector([0, 0, 0])
         ea[a] = 1
         J, wgt = self.stencil_corner(i0, fr, c)
-        K, inside = g.wrap_face(a, J)
-        valid = inside
-        if inside:
-            valid = g.is_fluid(K - ea) == 1 or g.is_fluid(K) == 1
-        if not valid:
-            K = own if J[a] <= own[a] else own + ea
+        K = J
+        if g.deep[own] == 0:
+            Kw, inside = g.wrap_face(a, J)
+            valid = inside
+            if inside:
+                valid = g.is_fluid(Kw - ea) == 1 or g.is_fluid(Kw) == 1
+            if not valid:
+                Kw = own if J[a] <= own[a] else own + ea
+            K = Kw
         return K, wgt
 
     @ti.func
@@ -247,60 +256,77 @@ class Interphase:
             fld[J] += val
 
     @ti.func
-    def stencil_slabs(self, x, own):
+    def stencil_slabs(self, x, own, margin: ti.template()):
         """The first and last x-slab (unwrapped) that the trilinear stencil of x, folded onto
-        ``own`` where it leaves the gas, and ``own`` itself touch: for ``SlabPartition.owns``.
-        A corner beyond a wall folds onto ``own``; one beyond a periodic face wraps, and stays
-        out of range here (the parcel goes to the partition's second pass)."""
+        ``own`` where it leaves the gas, and ``own`` itself touch, widened by ``margin`` slabs
+        (a body that also writes its own cell's neighbours) within the grid: for
+        ``SlabPartition.owns``. A corner beyond a wall folds onto ``own``, and a wall has no
+        neighbour to write; one beyond a periodic face wraps, and stays out of range here (the
+        parcel goes to the partition's one-thread pass). Clamped at the walls after the
+        margin, so the wall slabs' parcels of a margin-1 body do not go to that pass (8 % of
+        a 1e6-parcel bubbling box's did)."""
         g = self.g
         i0, _ = self.stencil_base(x, -1)
-        lo = i0[0]
-        hi = i0[0] + 1
+        lo = ti.min(i0[0], own[0]) - margin
+        hi = ti.max(i0[0] + 1, own[0]) + margin
         if ti.static(not g.periodic[0]):
             lo = ti.max(lo, 0)
             hi = ti.min(hi, g.shape[0] - 1)
-        return ti.min(lo, own[0]), ti.max(hi, own[0])
+        return lo, hi
 
     @ti.func
-    def scatter(self, n, body: ti.template(), margin: ti.template(), arg):
-        """Run ``body(p, slot, plain, arg)`` for every live parcel p < n, each parcel once.
+    def scatter(self, n, body: ti.template(), margin: ti.template(), arg, colour):
+        """Run ``body(p, slot, plain, arg)`` for every live parcel p < n, each parcel once,
+        over the ``colours`` calls of its kernel (``colour`` 0, 1, ...: ``scatter_passes``).
 
         On a CPU with a few threads and a slab partition (``solver.parcels.slab_partition``):
-        a first loop with one thread per block runs the parcels whose stencil
+        a loop with one thread per block of the colour runs the parcels whose stencil
         (``stencil_slabs``, widened by ``margin`` slabs for a body that also writes its own
-        cell's neighbours) lies inside their block's slabs, with ``plain`` True (no other
-        thread writes those cells in that loop) and ``slot`` the block (for a body's global
-        sums, which its solids model keeps per block), and marks the others, which one
-        thread then runs in index order with slot 0. Else one loop: on one thread where ``serial_scatter`` (plain
-        adds), in parallel with atomic adds otherwise (a GPU, many CPU threads). A ``+=`` in
-        the body to anything else than the block's cells (a global sum) stays atomic."""
+        cell's neighbours) lies inside what their block may write, with ``plain`` True (no
+        other thread writes those cells in that loop) and ``slot`` the block (for a body's
+        global sums, which its solids model keeps per block), and marks the others, which
+        one thread then runs in index order with slot 0, after the last colour. Else one
+        loop: on one thread where ``serial_scatter`` (plain adds), in parallel with atomic
+        adds otherwise (a GPU, many CPU threads). A ``+=`` in the body to anything else than
+        the block's cells (a global sum) stays atomic."""
         pc = self.pc
         part = self.part
         if ti.static(part.on):
             # one block to each of Taichi's CPU tasks (``BLOCK_STRIDE``), the other iterations empty
-            for t in range(BLOCK_STRIDE * part.blocks):
+            for t in range(BLOCK_STRIDE * part.threads):
                 if t % BLOCK_STRIDE != 0:
                     continue
-                b = t // BLOCK_STRIDE
+                b = part.colours * (t // BLOCK_STRIDE) + colour
                 lo, hi = part.block_range(b, n)
                 for p in range(lo, hi):
                     if pc.cell[p] >= 0:
                         x = pc.x[p]
-                        s_lo, s_hi = self.stencil_slabs(x, self.own_cell(x))
-                        if part.owns(b, s_lo - margin, s_hi + margin):
+                        s_lo, s_hi = self.stencil_slabs(x, self.own_cell(x), margin)
+                        if part.owns(b, s_lo, s_hi):
                             body(p, b, True, arg)
                         else:
                             part.deferred[p] = ti.cast(1, ti.u8)
+                            part.n_deferred[None] += 1
+            # after the last colour's loop, where a pass marked any (a scan of a byte a
+            # parcel is 0.4 ms at 1e6 parcels)
             ti.loop_config(serialize=True)
-            for p in range(n):
+            for p in range(n if colour == part.colours - 1 and part.n_deferred[None] > 0 else 0):
                 if part.deferred[p] != 0:
                     part.deferred[p] = ti.cast(0, ti.u8)
                     body(p, 0, False, arg)
+            if colour == part.colours - 1:
+                part.n_deferred[None] = 0
         else:
             ti.loop_config(serialize=self.serial_scatter)
             for p in range(n):
                 if pc.cell[p] >= 0:
                     body(p, 0, False, arg)
+
+    def scatter_passes(self, kernel, *args):
+        """Call a kernel that runs a ``scatter`` once per colour of the slab partition, with
+        the colour as its last argument (once, colour 0, without the partition)."""
+        for colour in range(self.part.colours):
+            kernel(*args, colour)
 
     @ti.func
     def _deposit_one(self, p, _slot, plain: ti.template(), dt):
@@ -336,8 +362,8 @@ class Interphase:
         self._add(self.count, own, 1, plain)
 
     @ti.kernel
-    def _deposit(self, n: ti.i32, dt: ti.f64):
-        self.scatter(n, self._deposit_one, 0, dt)
+    def _deposit(self, n: ti.i32, dt: ti.f64, colour: ti.i32):
+        self.scatter(n, self._deposit_one, 0, dt, colour)
 
     @ti.kernel
     def _finish_cells(self):
@@ -385,7 +411,7 @@ class Interphase:
         if self.mean_velocity_field:
             self._clear_mean_velocity()
         if self.pc.n:
-            self._deposit(self.pc.n, dt)
+            self.scatter_passes(self._deposit, self.pc.n, dt)
         self._finish_cells()
 
     # ------------------------------------------------------------------ face data
@@ -471,17 +497,21 @@ class Interphase:
             self._add(self.eps_s, J, vol * wgt * inv_v, plain)
 
     @ti.kernel
-    def _deposit_volume(self, n: ti.i32):
+    def _clear_predicted(self):
         ti.loop_config(serialize=self.g.serial)
         for I in ti.grouped(ti.ndrange(*self.eps_s.shape)):
             self.eps_s[I] = 0.0
             self.pred_vol[I] = 0.0
             self.pred_vol_v[I] = ti.Vector([0.0, 0.0, 0.0])
             self.pred_vol_x[I] = ti.Vector([0.0, 0.0, 0.0])
-        self.scatter(n, self._deposit_volume_one, 0, 0.0)
+
+    @ti.kernel
+    def _deposit_volume(self, n: ti.i32, colour: ti.i32):
+        self.scatter(n, self._deposit_volume_one, 0, 0.0, colour)
 
     def deposit_volume(self):
         """Solids fraction of the parcels where they are now (the predicted state, for the
         packing projection), with its per-cell volume, momentum and volume-weighted position
         (``pred_vol``, ``pred_vol_v``, ``pred_vol_x``)."""
-        self._deposit_volume(self.pc.n)
+        self._clear_predicted()
+        self.scatter_passes(self._deposit_volume, self.pc.n)

@@ -62,6 +62,8 @@ class GasFields:
 
         # cell fields
         self.fluid = ti.field(ti.i8, shape=n)
+        # 1 where the cell's 26 neighbours are gas too, unwrapped (``GridGeometry.deep``)
+        self.deep = ti.field(ti.i8, shape=n)
         self.p = ti.field(f64, shape=n)
         self.rho = ti.field(f64, shape=n)
         self.eps_g = ti.field(f64, shape=n)
@@ -103,6 +105,7 @@ class GasFields:
     def upload_geometry(self):
         geo = self.geometry
         self.fluid.from_numpy(geo.fluid.astype(np.int8))
+        self.deep.from_numpy(geo.deep.astype(np.int8))
         for a in range(3):
             self.face_kind[a].from_numpy(geo.face_kind[a])
             self.face_patch[a].from_numpy(geo.face_patch[a])
@@ -134,8 +137,8 @@ class GasFields:
 
     def memory_bytes(self) -> int:
         ncell = int(np.prod(self.shape))
-        # 6 f64 cell fields + i8 ; 3 axes x (6 f64 + i8 + i32) faces
-        return ncell * (6 * 8 + 1) + 3 * ncell * (6 * 8 + 1 + 4)
+        # 6 f64 cell fields + 2 i8 ; 3 axes x (6 f64 + i8 + i32) faces
+        return ncell * (6 * 8 + 2) + 3 * ncell * (6 * 8 + 1 + 4)
 
     # ------------------------------------------------------------------ helpers for kernels
     @ti.func

@@ -26,7 +26,7 @@ DISPERSAL_ROOM = 0.05      # it moves no parcel into a neighbour less than this 
 @ti.data_oriented
 class PackingCorrection:
     @ti.kernel
-    def _correct(self, n: ti.i32, dt: ti.f64):
+    def _correct(self, n: ti.i32, dt: ti.f64, colour: ti.i32):
         """Apply the packing velocity at the predicted positions: it may stop a parcel and
         bounce it back, never speed it up (contacts take energy, they give none); positions
         move with the applied change. The bounce is the correction restitution times the
@@ -45,7 +45,7 @@ class PackingCorrection:
         # its sums into cells (stops, masses) feed the next kernels, and f64 atomics add in
         # varying order: the parcels of a cell on one thread (``Interphase.scatter``), so that
         # a run repeats on the same thread count; the stops write the neighbour cells too
-        self.ip.scatter(n, self._correct_one, 1, dt)
+        self.ip.scatter(n, self._correct_one, 1, dt, colour)
 
     @ti.func
     def _correct_one(self, p, slot, plain: ti.template(), dt):
@@ -108,9 +108,10 @@ class PackingCorrection:
             xw, vw, left = self._move_with_walls(x, x + dx, vn)
             if left == 0:
                 m_p = self._mass(p)
-                self.reaction.owe_stops(own, v, vn, m_p, slot)
+                self.reaction.owe_stops(own, v, vn, m_p, slot, plain)
                 if (vw - vn).norm() > 0.0:
-                    self.wall_impulse[slot] += m_p * ti.cast(vw - vn, f64)
+                    for a in ti.static(range(3)):
+                        self.reaction.add(self.wall_impulse, slot, a, m_p * ti.cast(vw[a] - vn[a], f64), plain)
             self._land(p, xw, vw, left, slot)
             if left == 0:
                 pc.acc[p], pc.scratch_v[p] = self._predicted_acc(pc.acc[p], pc.scratch_v[p],
@@ -128,7 +129,7 @@ class PackingCorrection:
         return ti.cast(b, f32)
 
     @ti.kernel
-    def _keep_realised_velocity(self, n: ti.i32, dt: ti.f64):
+    def _keep_realised_velocity(self, n: ti.i32, dt: ti.f64, colour: ti.i32):
         """At the end of the correction (after the close-pack projection), a parcel keeps no
         more velocity than it realised in the step: on each axis no wall reflected it on, its
         velocity is cut to its displacement since the push began over dt where that is
@@ -147,7 +148,7 @@ class PackingCorrection:
         correction stop, took a share of the weight above it as velocity each step. Then the
         solids mass of each cell, where the parcels end (the parcels of a cell on one thread,
         ``Interphase.scatter``: these sums feed the reaction's hand-out, and a run repeats)."""
-        self.ip.scatter(n, self._keep_realised_one, 1, dt)
+        self.ip.scatter(n, self._keep_realised_one, 1, dt, colour)
 
     @ti.func
     def _keep_realised_one(self, p, slot, plain: ti.template(), dt):
@@ -175,15 +176,15 @@ class PackingCorrection:
             elif v[a] != zero:
                 # reflected: it was moving the other way
                 if v[a] > zero:
-                    self.reaction.stopped[1][own][a] += m_p
+                    self.reaction.add(self.reaction.stopped[1], own, a, m_p, plain)
                 else:
-                    self.reaction.stopped[0][own][a] += m_p
+                    self.reaction.add(self.reaction.stopped[0], own, a, m_p, plain)
         if (vn - v).norm() > 0.0:
-            self.reaction.owe_stops(own, v, vn, m_p, slot)
+            self.reaction.owe_stops(own, v, vn, m_p, slot, plain)
             pc.v[p] = vn
             pc.acc[p], pc.scratch_v[p] = self._predicted_acc(pc.acc[p], pc.scratch_v[p],
                                                              (vn - v) * ti.cast(inv_dt, f32))
-        self.reaction.add_mass(own, m_p)
+        self.reaction.add_mass(own, m_p, plain)
 
     @ti.func
     def _spread_where_room(self, x, dx, spread, own):
@@ -241,9 +242,9 @@ class PackingCorrection:
             self.packing.solve(dt)
         with phase(self.phase_timer, "packing_correct"):
             self.reaction.reset()
-            self._correct(self.pc.n, dt)
+            self.ip.scatter_passes(self._correct, self.pc.n, dt)
         with phase(self.phase_timer, "packing_project"):
             self.projection.project()
-            self._keep_realised_velocity(self.pc.n, dt)
+            self.ip.scatter_passes(self._keep_realised_velocity, self.pc.n, dt)
         with phase(self.phase_timer, "packing_correct"):
             self.reaction.hand_out(self.pc, dt)

@@ -44,39 +44,52 @@ class StopReaction:
             f.fill(0.0)
 
     @ti.func
-    def owe(self, own, a: ti.template(), k: ti.template(), j, m_p, slot):
+    def add(self, fld: ti.template(), I, a: ti.template(), val, plain: ti.template()):
+        """``fld[I][a] += val``, with ``plain`` a plain load and store: in a scatter's block
+        pass (``Interphase.scatter``) no other thread writes that entry, and Taichi would
+        make the ``+=`` an atomic (an f64 compare-and-swap on the CPU)."""
+        if ti.static(plain):
+            fld[I][a] = fld[I][a] + val
+        else:
+            fld[I][a] += val
+
+    @ti.func
+    def owe(self, own, a: ti.template(), k: ti.template(), j, m_p, slot, plain: ti.template()):
         """A parcel of cell ``own`` moving along axis a (k = 0: up the axis, 1: down) was given
         momentum j (N s) by a stop: the reaction -j is owed to the cell ahead (a wall ahead
         takes it at once). The momentum sums go to entry ``slot`` (the scatter's block:
-        ``Interphase.scatter``)."""
-        self.stress_impulse[slot][a] += j
-        self.stopped[k][own][a] += m_p
+        ``Interphase.scatter``); ``plain``: the scatter's block pass (``add``)."""
+        self.add(self.stress_impulse, slot, a, j, plain)
+        self.add(self.stopped[k], own, a, m_p, plain)
         ea = ti.Vector([0, 0, 0])
         ea[a] = 1 if ti.static(k == 0) else -1
         Nw, inside = self.g.wrap_cell(own + ea)
         if inside and self.g.fluid[Nw] == 1:
-            self.recoil[k][Nw][a] -= j
-            self.incoming[k][Nw][a] += m_p
+            self.add(self.recoil[k], Nw, a, -j, plain)
+            self.add(self.incoming[k], Nw, a, m_p, plain)
         else:
-            self.wall_impulse[slot][a] += j
-            self.stress_impulse[slot][a] -= j
+            self.add(self.wall_impulse, slot, a, j, plain)
+            self.add(self.stress_impulse, slot, a, -j, plain)
 
     @ti.func
-    def owe_stops(self, own, v, vn, m_p, slot):
+    def owe_stops(self, own, v, vn, m_p, slot, plain: ti.template()):
         """A parcel of mass m_p in cell ``own`` whose velocity a stop changed from v to vn: on
         each axis it changed, the change is owed (``owe``) in the direction v was moving."""
         for a in ti.static(range(3)):
             if vn[a] != v[a]:
                 j = m_p * ti.cast(vn[a] - v[a], f64)
                 if v[a] > 0.0:
-                    self.owe(own, a, 0, j, m_p, slot)
+                    self.owe(own, a, 0, j, m_p, slot, plain)
                 else:
-                    self.owe(own, a, 1, j, m_p, slot)
+                    self.owe(own, a, 1, j, m_p, slot, plain)
 
     @ti.func
-    def add_mass(self, c, m_p):
+    def add_mass(self, c, m_p, plain: ti.template()):
         """A parcel of mass m_p ends the correction in cell c."""
-        self.cell_mass[c] += m_p
+        if ti.static(plain):
+            self.cell_mass[c] = self.cell_mass[c] + m_p
+        else:
+            self.cell_mass[c] += m_p
 
     @ti.kernel
     def _pass_along(self, a: ti.template(), k: ti.template()):

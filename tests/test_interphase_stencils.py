@@ -1,0 +1,85 @@
+"""The interpolation stencils' fast path: in a deep cell (``GridGeometry.deep``: the cell and
+its 26 neighbours are gas, none across a periodic face) the trilinear stencils index their
+corners unchecked. That must find the same corners as the checked fold: the interpolations
+at any point read the same values whether the fast path is taken or not, and only cells
+whose whole neighbourhood is gas are deep."""
+import dataclasses
+
+import numpy as np
+import pytest
+import taichi as ti
+
+from scenes import box_scene
+from solver.model import Model
+from solver.scene import Box
+
+SIZE, SHAPE = (0.06, 0.05, 0.08), (6, 5, 8)
+
+
+def _scene(periodic):
+    sc = box_scene(SIZE, SHAPE, periodic=periodic)
+    if periodic[0]:
+        return sc
+    # a step in the vessel: the upper half is only 4 cells wide, so the grid has solid cells
+    # inside it, and their neighbours are folded onto
+    lower = Box((0.0, 0.0, 0.0), (0.06, 0.05, 0.04))
+    upper = Box((0.0, 0.0, 0.04), (0.04, 0.05, 0.08))
+    return dataclasses.replace(sc, vessel=dataclasses.replace(sc.vessel, sections=(lower, upper)))
+
+
+def _deep_by_definition(fluid):
+    """Each cell, looked at one by one: gas, and so are its 26 neighbours, all in the grid."""
+    n = fluid.shape
+    out = np.zeros(n, dtype=bool)
+    for I in np.ndindex(*n):
+        ok = True
+        for off in np.ndindex(3, 3, 3):
+            J = tuple(I[b] + off[b] - 1 for b in range(3))
+            if any(J[b] < 0 or J[b] >= n[b] for b in range(3)) or not fluid[J]:
+                ok = False
+                break
+        out[I] = ok
+    return out
+
+
+@ti.kernel
+def _probe(ip: ti.template(), fld: ti.template(), u0: ti.template(), u1: ti.template(), u2: ti.template(),
+           xs: ti.types.ndarray(), out: ti.types.ndarray()):
+    for p in range(xs.shape[0]):
+        x = ti.Vector([xs[p, 0], xs[p, 1], xs[p, 2]])
+        own = ip.own_cell(x)
+        out[p, 0] = ip.interp_cell(fld, x, own)
+        out[p, 1] = ip.interp_face_field(u0, 0, x, own, 0.0)
+        out[p, 2] = ip.interp_face_field(u1, 1, x, own, 0.0)
+        out[p, 3] = ip.interp_face_field(u2, 2, x, own, 0.0)
+
+
+@pytest.mark.parametrize("periodic", [(False, False, False), (True, False, True)], ids=["walls_and_step", "periodic"])
+def test_deep_cells_interpolate_as_the_folded_stencil(periodic):
+    m = Model(_scene(periodic))
+    g, ip = m.gas, m.interphase
+    fluid = m.geometry.fluid
+    deep = g.deep.to_numpy().astype(bool)
+    np.testing.assert_array_equal(deep, _deep_by_definition(fluid))
+    if periodic[0]:
+        # a periodic face is no wall, but the fast path does not wrap: the first and last
+        # cells of a periodic axis are not deep
+        assert not deep[0].any() and not deep[-1].any()
+    assert 0 < deep.sum() < fluid.sum()
+    rng = np.random.default_rng(3)
+    g.eps_g.from_numpy(rng.uniform(0.4, 1.0, SHAPE))
+    for a in range(3):
+        g.u[a].from_numpy(rng.normal(0.0, 1.0, g.u[a].shape))
+    # points in gas cells, deep and not
+    h = np.array(SIZE) / np.array(SHAPE)
+    cells = np.argwhere(fluid)
+    pick = cells[rng.integers(0, len(cells), 4000)]
+    xs = (pick + rng.uniform(0.0, 1.0, pick.shape)) * h
+    fast = np.zeros((len(xs), 4))
+    _probe(ip, g.eps_g, g.u[0], g.u[1], g.u[2], xs, fast)
+    g.deep.fill(0)                       # every cell through the checked fold
+    folded = np.zeros((len(xs), 4))
+    _probe(ip, g.eps_g, g.u[0], g.u[1], g.u[2], xs, folded)
+    in_deep = deep[tuple(pick.T)]
+    assert in_deep.sum() > 500 and (~in_deep).sum() > 500
+    np.testing.assert_array_equal(fast, folded)
