@@ -98,7 +98,9 @@ class StopReaction:
         stopped moving on that way, and at most what its mass can take at the stopped
         parcels' speed; the rest passes to the next cell, and at a wall to the wall. A
         periodic line is walked twice, and what is still owed then is shared by the line's
-        solids by mass."""
+        solids by mass. A line's cells are its own in this loop (plain adds); its momentum
+        sums go to the global ones once, at its end, not as an atomic add a cell to one
+        location that every thread writes."""
         g = self.g
         n_a = ti.static(g.shape[a])
         other = ti.static([b for b in range(3) if b != a])
@@ -106,6 +108,8 @@ class StopReaction:
         for i, j in ti.ndrange(g.shape[other[0]], g.shape[other[1]]):
             R = 0.0
             S = 0.0
+            to_wall = 0.0        # what the line hands to walls
+            to_cells = 0.0       # what its cells take
             laps = 2 if ti.static(g.periodic[a]) else 1
             for step in range(laps * n_a):
                 q = step % n_a
@@ -113,8 +117,7 @@ class StopReaction:
                     q = n_a - 1 - q
                 I = self._line_cell(a, i, j, q)
                 if g.fluid[I] == 0:
-                    self.wall_impulse[0][a] -= R
-                    self.stress_impulse[0][a] += R
+                    to_wall += R
                     R = 0.0
                     S = 0.0
                 if step < n_a:
@@ -127,16 +130,15 @@ class StopReaction:
                         # the share of this cell's solids stopped moving on that way themselves
                         blocked = ti.min(self.stopped[k][I][a] / M, 1.0)
                         take = (1.0 - blocked) * ti.min(1.0, M / ti.max(S, 1e-300))
-                    self.taken[I][a] += take * R
-                    self.stress_impulse[0][a] += take * R
+                    self.taken[I][a] = self.taken[I][a] + take * R
+                    to_cells += take * R
                     R *= 1.0 - take
                     S *= 1.0 - take
                     nxt = I
                     nxt[a] += 1 if ti.static(k == 0) else -1
                     _, nb_in = g.wrap_cell(nxt)
                     if not nb_in:
-                        self.wall_impulse[0][a] -= R
-                        self.stress_impulse[0][a] += R
+                        to_wall += R
                         R = 0.0
                         S = 0.0
             if ti.static(g.periodic[a]):
@@ -150,8 +152,12 @@ class StopReaction:
                         for q in range(n_a):
                             I = self._line_cell(a, i, j, q)
                             share = R * self.cell_mass[I] / Ml
-                            self.taken[I][a] += share
-                            self.stress_impulse[0][a] += share
+                            self.taken[I][a] = self.taken[I][a] + share
+                            to_cells += share
+            if to_wall != 0.0:
+                self.wall_impulse[0][a] -= to_wall
+            if to_wall + to_cells != 0.0:
+                self.stress_impulse[0][a] += to_wall + to_cells
 
     @ti.func
     def _line_cell(self, a: ti.template(), i, j, q):
