@@ -35,7 +35,8 @@ Shared by every solids model. Kernels:
   velocity from which the mean solids velocity at a parcel is interpolated.
 * ``face_data``: after the gas step, per gas cell the mean over its two faces of each axis
   of the face's gas velocity, pressure gradient and solid-stress gradient along that axis
-  (``face_at_cells``, a 3x3 f32 matrix; ``face_value`` gives one face's), so that the
+  (``face_at_cells``, a 3x2 f32 matrix, 3x3 with the stress gradient; ``face_value``
+  gives one face's), so that the
   parcel push gathers all nine in one trilinear pass over the cell centres
   (``interp_faces``). ``face_pressure_gradient`` returns one axis's face gradients for the
   diagnostics (the inlet pressure of ``pressure_drop_Pa``). At boundary faces the pressure
@@ -70,7 +71,8 @@ BLOCK_STRIDE = 512
 
 @ti.data_oriented
 class Interphase:
-    def __init__(self, gas, parcels, eps_g_min: float = 0.2, mean_velocity_field: bool = False):
+    def __init__(self, gas, parcels, eps_g_min: float = 0.2, mean_velocity_field: bool = False,
+                 stress_gradient: bool = False):
         self.g = gas
         self.pc = parcels
         n = gas.shape
@@ -87,8 +89,11 @@ class Interphase:
         # position, nearest grid point: the packing correction bounces a parcel on its velocity
         # relative to its cell's mean and spreads an overpacked cell about its centroid
         self.pred_vol = ti.field(f64, shape=n)
-        self.pred_vol_v = ti.Vector.field(3, f64, shape=n)
-        self.pred_vol_x = ti.Vector.field(3, f64, shape=n)
+        # (f32: a bounce's reference and a dispersal's centre, not balances; the position
+        # as the offset from the cell's lower corner, so that f32 resolves it to the cell
+        # size's 1e-7 whatever the vessel's size: ``predicted_centroid``)
+        self.pred_vol_v = ti.Vector.field(3, f32, shape=n)
+        self.pred_vol_x = ti.Vector.field(3, f32, shape=n)
         self.s_wd2 = ti.field(f64, shape=n)
         self.s_wd3 = ti.field(f64, shape=n)
         self.count = ti.field(ti.i32, shape=n)
@@ -96,8 +101,11 @@ class Interphase:
         self.k_cell = ti.field(f64, shape=n)
         self.k_us_cell = ti.Vector.field(3, f64, shape=n)
         # row a: the mean of face_data over the two faces of axis a of each cell, which the
-        # parcels interpolate (trilinear from the cell centres)
-        self.face_at_cells = ti.Matrix.field(3, 3, f32, shape=n)
+        # parcels interpolate (trilinear from the cell centres): gas velocity, pressure
+        # gradient and, only for a model that applies it (Snider's explicit stress), the solid
+        # stress gradient (24 B a cell without it, 36 with)
+        self.face_columns = 3 if stress_gradient else 2
+        self.face_at_cells = ti.Matrix.field(3, self.face_columns, f32, shape=n)
         self._tau = None              # the stress field of the last face_data
         self.inv_volume = 1.0 / gas.cell_volume
         self.serial_scatter = runtime.serial_scatter()   # few CPU threads: plain adds beat atomics
@@ -111,6 +119,21 @@ class Interphase:
         for b in ti.static(range(3)):
             i[b] = ti.min(ti.max(ti.cast(ti.floor((x[b] - g.origin[b]) / g.h[b]), ti.i32), 0), g.shape[b] - 1)
         return i
+
+    @ti.func
+    def cell_lower(self, I):
+        """The lower corner of cell I (m, f64)."""
+        g = self.g
+        lo = ti.Vector([0.0, 0.0, 0.0])
+        for b in ti.static(range(3)):
+            lo[b] = g.origin[b] + ti.cast(I[b], f64) * g.h[b]
+        return lo
+
+    @ti.func
+    def predicted_centroid(self, I):
+        """The volume-weighted centre of the predicted state's solids in cell I (``pred_vol``
+        > 0; ``deposit_volume``), m, f64."""
+        return self.cell_lower(I) + ti.cast(self.pred_vol_x[I], f64) / self.pred_vol[I]
 
     @ti.func
     def stencil_base(self, x, a: ti.template()):
@@ -181,12 +204,13 @@ class Interphase:
 
     @ti.func
     def interp_faces(self, x, own):
-        """The face data at x: row a holds gas velocity, pressure gradient and solid-stress
-        gradient along axis a (f32), the trilinear interpolation of ``face_at_cells`` (each
-        cell's mean of its two faces of each axis), so that the transpose is the deposit's
-        face sums (a face takes the mean of its two cells')."""
+        """The face data at x: row a holds gas velocity, pressure gradient and (with
+        ``stress_gradient``) solid-stress gradient along axis a (f32), the trilinear
+        interpolation of ``face_at_cells`` (each cell's mean of its two faces of each axis),
+        so that the transpose is the deposit's face sums (a face takes the mean of its two
+        cells')."""
         i0, fr = self.stencil_base(x, -1)
-        val = ti.Matrix.zero(f32, 3, 3)
+        val = ti.Matrix.zero(f32, 3, self.face_columns)
         for c in range(8):
             J, wgt = self.corner_cell(i0, fr, own, c)
             val += ti.cast(wgt, f32) * self.face_at_cells[J]
@@ -448,16 +472,16 @@ class Interphase:
     @ti.kernel
     def _face_data(self, tau: ti.template()):
         """Each gas cell's mean of its two faces of each axis (every face is evaluated by its
-        two cells: cheaper than a face field of its own, 36 B per cell)."""
+        two cells: cheaper than a face field of its own), its first ``face_columns`` values."""
         ti.loop_config(serialize=self.g.serial)
         for I in ti.grouped(ti.ndrange(*self.face_at_cells.shape)):
-            m = ti.Matrix.zero(f32, 3, 3)
+            m = ti.Matrix.zero(f32, 3, self.face_columns)
             if self.g.fluid[I]:
                 for a in ti.static(range(3)):
                     ea = ti.Vector([0, 0, 0])
                     ea[a] = 1
                     mean = ti.cast(0.5, f32) * (self.face_value(a, I, tau) + self.face_value(a, I + ea, tau))
-                    for q in ti.static(range(3)):
+                    for q in ti.static(range(self.face_columns)):
                         m[a, q] = mean[q]
             self.face_at_cells[I] = m
 
@@ -489,8 +513,8 @@ class Interphase:
         vol = ti.cast(pc.w[p], f64) * (math.pi / 6.0) * d * d * d
         own = self.own_cell(x)
         self._add(self.pred_vol, own, vol, plain)
-        self._add(self.pred_vol_v, own, vol * ti.cast(pc.v[p], f64), plain)
-        self._add(self.pred_vol_x, own, vol * x, plain)
+        self._add(self.pred_vol_v, own, ti.cast(vol * ti.cast(pc.v[p], f64), f32), plain)
+        self._add(self.pred_vol_x, own, ti.cast(vol * (x - self.cell_lower(own)), f32), plain)
         i0, fr = self.stencil_base(x, -1)
         for c in range(8):
             J, wgt = self.corner_cell(i0, fr, own, c)

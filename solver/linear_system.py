@@ -21,6 +21,22 @@ from .grid import INTERIOR
 f64 = ti.f64
 
 
+def _scratch(fields):
+    """The CG's work fields for the grid of ``fields``: r, z, d, q (per cell), r.z of the last
+    direction, the new r.z, d.A d, and the chunks' partial sums (``sum_cells``). Nothing in
+    them outlives a solve (it starts from ``x`` and ``rhs``, which each system keeps), and a
+    grid's systems solve one at a time (the pressure, then the packing), so they share one
+    set, kept on ``fields`` (32 bytes a cell saved for each system after the first)."""
+    key = "cg"
+    if key not in fields.solve_scratch:
+        n = fields.shape
+        fields.solve_scratch[key] = (
+            ti.field(f64, shape=n), ti.field(f64, shape=n), ti.field(f64, shape=n), ti.field(f64, shape=n),
+            ti.field(f64, shape=()), ti.field(f64, shape=()), ti.field(f64, shape=()),
+            ti.field(f64, shape=runtime.grid_row_chunks()))
+    return fields.solve_scratch[key]
+
+
 @ti.data_oriented
 class FaceSystem:
     def __init__(self, fields, max_iterations: int = 500, preconditioner: str = "mg"):
@@ -33,14 +49,10 @@ class FaceSystem:
         self.diag = ti.field(f64, shape=n)
         self.rhs = ti.field(f64, shape=n)
         self.x = ti.field(f64, shape=n)
-        self.r = ti.field(f64, shape=n)
-        self.z = ti.field(f64, shape=n)
-        self.d = ti.field(f64, shape=n)
-        self.q = ti.field(f64, shape=n)
-        self.rz = ti.field(f64, shape=())       # r.z of the last direction
-        self.rz_new = ti.field(f64, shape=())
-        self.dq = ti.field(f64, shape=())       # d.A d of the current direction
-        self.partial = ti.field(f64, shape=runtime.grid_row_chunks())   # the chunks' sums (sum_cells)
+        # the CG's residual, preconditioned residual, direction and A d, and its scalars:
+        # scratch of one solve, shared by the systems of a grid (``_scratch``)
+        (self.r, self.z, self.d, self.q, self.rz, self.rz_new, self.dq,
+         self.partial) = _scratch(fields)
         fshape = [tuple(n[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
         self.cf = [ti.field(f64, shape=fshape[a]) for a in range(3)]
         self.preconditioner = preconditioner

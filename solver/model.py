@@ -126,8 +126,9 @@ class Model:
         self.gas_solver = GasSolver(self.gas, num.pressure_tolerance, num.max_pressure_iterations, "mg")
         self.parcels = ParcelStore(capacity, scene.grid.shape, scene.grid.origin, scene.grid.cell_size,
                                    density_f64=any(cls.changes_parcel_mass for cls in effect_classes))
-        self.interphase = Interphase(self.gas, self.parcels,
-                                     mean_velocity_field=scene.physics.mppic.stress_treatment == "snider")
+        snider = scene.physics.mppic.stress_treatment == "snider"
+        self.interphase = Interphase(self.gas, self.parcels, mean_velocity_field=snider,
+                                     stress_gradient=snider and scene.physics.solids_model == "mppic")
         if scene.physics.solids_model == "dem":
             from .solids.dem import DEM
             self.solids = DEM(scene, self.gas, self.parcels, self.interphase, W=dem_weight(scene, self._seed),

@@ -220,11 +220,12 @@ def test_cfl_above_one_needs_implicit_convection():
 
 
 # ---------------------------------------------------------------- multigrid preconditioner
-def _random_face_system(scene, seed):
-    """A FaceSystem on ``scene``'s grid with random couplings on its interior faces and a
-    diagonal that dominates them (the shape of the pressure and packing systems)."""
-    geo = build_geometry(scene)
-    f = GasFields(scene, geo)
+def _random_face_system(scene, seed, f=None):
+    """A FaceSystem on ``scene``'s grid (on the gas fields ``f`` where given) with random
+    couplings on its interior faces and a diagonal that dominates them (the shape of the
+    pressure and packing systems)."""
+    if f is None:
+        f = GasFields(scene, build_geometry(scene))
     sy = FaceSystem(f, preconditioner="mg")
     rng = np.random.default_rng(seed)
     fluid = f.fluid.to_numpy().astype(bool)
@@ -340,3 +341,28 @@ def test_multigrid_preconditioner_is_symmetric(fresh_taichi, grid):
     Mu, Mv = out
     assert abs(u.ravel() @ Mv.ravel() - v.ravel() @ Mu.ravel()) <= 1e-10 * abs(u.ravel() @ Mu.ravel())
     assert u.ravel() @ Mu.ravel() > 0.0 and v.ravel() @ Mv.ravel() > 0.0
+
+
+def test_systems_of_a_grid_share_their_work_fields_and_solve_as_alone(fresh_taichi):
+    """A grid's linear systems (the pressure's, the packing's) share the CG's and the
+    multigrid's work fields (``solver.linear_system._scratch``, ``multigrid._hierarchy``):
+    solved in turn, each gets the solution of its own matrix (a dense solve here), and a
+    system solved again after the other repeats its first answer bit for bit."""
+    scene = MG_GRIDS["masked_odd"]()
+    f, one, fluid = _random_face_system(scene, seed=3)
+    _, two, _ = _random_face_system(scene, seed=4, f=f)
+    assert one.r is two.r and one.z is two.z and one.mg.levels[1].x is two.mg.levels[1].x
+    rng = np.random.default_rng(8)
+    rows = fluid.ravel()
+    answers = []
+    for sy in (one, two, one):
+        b = np.where(fluid, rng.standard_normal(f.shape), 0.0) if sy is not one or not answers else answers[0][0]
+        sy.rhs.from_numpy(b)
+        sy.solve_system(1e-10 * np.abs(b).sum())
+        x = sy.x.to_numpy()
+        A = _stencil_matrix(np.where(fluid, sy.diag.to_numpy(), 0.0), [c.to_numpy() for c in sy.cf],
+                            scene.grid.periodic, fluid)
+        exact = np.linalg.solve(A[np.ix_(rows, rows)], b.ravel()[rows])
+        assert np.abs(x.ravel()[rows] - exact).max() <= 1e-8 * np.abs(exact).max()
+        answers.append((b, x))
+    np.testing.assert_array_equal(answers[2][1], answers[0][1])

@@ -76,7 +76,8 @@ class GasFields:
         self.u_star = [ti.field(f64, shape=fshape[a]) for a in range(3)]
         self.d_coef = [ti.field(f64, shape=fshape[a]) for a in range(3)]   # eps_f / a_f
         self.face_kind = [ti.field(ti.i8, shape=fshape[a]) for a in range(3)]
-        self.face_patch = [ti.field(ti.i32, shape=fshape[a]) for a in range(3)]
+        # (i16: a scene has a few dozen patches at most; checked in ``upload_geometry``)
+        self.face_patch = [ti.field(ti.i16, shape=fshape[a]) for a in range(3)]
 
         # boundary patch data: mass flux (inlets, kg m^-2 s^-1 into the vessel) and pressure (outlets)
         npatch = max(1, len(geometry.patches))
@@ -87,6 +88,9 @@ class GasFields:
         # varying composition (``enable_variable_eos``); None: rho = p / (R_s T0) everywhere
         self.RT = None
         self.variable_eos = False
+        # work fields that the grid's linear systems share, one solve at a time
+        # (``solver.linear_system._scratch``, ``solver.gas.multigrid._hierarchy``)
+        self.solve_scratch = {}
         self.upload_geometry()
 
     def enable_variable_eos(self):
@@ -104,11 +108,14 @@ class GasFields:
     # ------------------------------------------------------------------ set-up
     def upload_geometry(self):
         geo = self.geometry
+        if len(geo.patches) > np.iinfo(np.int16).max:
+            raise ValueError(f"the grid has {len(geo.patches)} boundary patches (inlets and outlets); "
+                             f"at most {np.iinfo(np.int16).max} are supported")
         self.fluid.from_numpy(geo.fluid.astype(np.int8))
         self.deep.from_numpy(geo.deep.astype(np.int8))
         for a in range(3):
             self.face_kind[a].from_numpy(geo.face_kind[a])
-            self.face_patch[a].from_numpy(geo.face_patch[a])
+            self.face_patch[a].from_numpy(geo.face_patch[a].astype(np.int16))
         flux = np.zeros(max(1, self.n_patches))
         pres = np.zeros(max(1, self.n_patches))
         for i, p in enumerate(geo.patches):
@@ -137,8 +144,8 @@ class GasFields:
 
     def memory_bytes(self) -> int:
         ncell = int(np.prod(self.shape))
-        # 6 f64 cell fields + 2 i8 ; 3 axes x (6 f64 + i8 + i32) faces
-        return ncell * (6 * 8 + 2) + 3 * ncell * (6 * 8 + 1 + 4)
+        # 6 f64 cell fields + 2 i8 ; 3 axes x (6 f64 + i8 + i16) faces
+        return ncell * (6 * 8 + 2) + 3 * ncell * (6 * 8 + 1 + 2)
 
     # ------------------------------------------------------------------ helpers for kernels
     @ti.func

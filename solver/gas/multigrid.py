@@ -48,19 +48,53 @@ def _inside(I, shape: ti.template()):
 
 
 class _Level:
-    def __init__(self, shape, periodic):
+    def __init__(self, shape, periodic, x=None, b=None):
         self.shape = tuple(shape)
         self.periodic = tuple(periodic)
         self.fused_restriction = any(self.periodic) or min(self.shape) == 1   # see _restrict_residual
         self.serial = runtime.serial_loops(shape[0] * shape[1] * shape[2])
-        self.x = ti.field(f64, shape=shape)
-        self.b = ti.field(f64, shape=shape)
+        # the fine level's x and b are the CG's z and r where given (``_hierarchy``)
+        self.x = x if x is not None else ti.field(f64, shape=shape)
+        self.b = b if b is not None else ti.field(f64, shape=shape)
         self.t = ti.field(f64, shape=shape)
         self.diag = ti.field(f64, shape=shape)
         fshape = [tuple(shape[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
         self.cf = [ti.field(f64, shape=fshape[a]) for a in range(3)]
         # the cells along the high side of each axis (one layer), for its boundary faces
         self.high_side = tuple(tuple(1 if b == a else shape[b] for b in range(3)) for a in range(3))
+
+
+def _hierarchy(fields, min_cells):
+    """The levels (fine first) and the coarsening factors between them for the grid of
+    ``fields``. Every level's fields are scratch of one solve (``Multigrid.setup`` fills
+    their operators, a V-cycle their values), and a grid's solves run one at a time (the
+    pressure's, then the packing's), so the multigrids of a grid share one hierarchy, kept
+    on ``fields``: the packing's own took 100 bytes a cell."""
+    key = ("multigrid_levels", int(min_cells))
+    shared = fields.solve_scratch.get(key)
+    if shared is not None:
+        return shared
+    shape = fields.shape
+    periodic = fields.periodic
+    # the V-cycle reads the fine b only and leaves its result in the fine x: they are the
+    # CG's r and z (``solver.linear_system._scratch``), which saves their copies in and
+    # out of every V-cycle and 16 bytes a cell
+    cg = fields.solve_scratch.get("cg")
+    levels = [_Level(shape, periodic, x=cg[1], b=cg[0]) if cg is not None else _Level(shape, periodic)]
+    factors = []
+    while shape[0] * shape[1] * shape[2] > min_cells:
+        fac = []
+        for a in range(3):
+            n = shape[a]
+            ok = n >= 2 and (not periodic[a] or n % 2 == 0)
+            fac.append(2 if ok else 1)
+        if fac == [1, 1, 1]:
+            break
+        shape = tuple((shape[a] + fac[a] - 1) // fac[a] for a in range(3))
+        factors.append(tuple(fac))
+        levels.append(_Level(shape, periodic))
+    fields.solve_scratch[key] = (levels, factors)
+    return levels, factors
 
 
 @ti.data_oriented
@@ -72,23 +106,11 @@ class Multigrid:
         self.nu = nu
         self.omega = omega
         self.coarse_sweeps = coarse_sweeps
-        self.levels = []
-        self.factors = []
-        shape = fields.shape
-        periodic = fields.periodic
-        self.level0 = _Level(shape, periodic)   # fine-level couplings (interior faces only)
-        self.levels.append(self.level0)
-        while shape[0] * shape[1] * shape[2] > min_cells:
-            fac = []
-            for a in range(3):
-                n = shape[a]
-                ok = n >= 2 and (not periodic[a] or n % 2 == 0)
-                fac.append(2 if ok else 1)
-            if fac == [1, 1, 1]:
-                break
-            shape = tuple((shape[a] + fac[a] - 1) // fac[a] for a in range(3))
-            self.factors.append(tuple(fac))
-            self.levels.append(_Level(shape, periodic))
+        self.levels, self.factors = _hierarchy(fields, min_cells)
+        self.level0 = self.levels[0]            # fine-level couplings (interior faces only)
+        # the V-cycle copies r in and z out unless they are the fine level's b and x
+        self._copy_r = self.level0.b is not psolver.r
+        self._copy_z = self.level0.x is not psolver.z
         n = len(self.levels)
         self.coarsest = self.levels[-1]
         self._down = tuple(range(n - 1))                # levels that smooth and restrict
@@ -311,7 +333,8 @@ class Multigrid:
     def vcycle(self):
         """z = M^-1 r for the pressure solver's r and z (top-level loops: call it at the top
         level of a kernel)."""
-        self._copy(self.level0, self.ps.r, self.level0.b)
+        if ti.static(self._copy_r):
+            self._copy(self.level0, self.ps.r, self.level0.b)
         for lvl in ti.static(self._down):
             self._smooth(self.levels[lvl], True)
             self._restrict_residual(self.levels[lvl], self.levels[lvl + 1], self.factors[lvl])
@@ -319,4 +342,5 @@ class Multigrid:
         for lvl in ti.static(self._up):
             self._prolong_add(self.levels[lvl], self.levels[lvl + 1], self.factors[lvl])
             self._smooth(self.levels[lvl], False)
-        self._copy(self.level0, self.level0.x, self.ps.z)
+        if ti.static(self._copy_z):
+            self._copy(self.level0, self.level0.x, self.ps.z)

@@ -45,7 +45,7 @@ class ClosePackProjection:
         self.pc = parcels
         self.ip = interphase
         self.eps_cp = float(eps_cp)
-        self.excess = ti.field(f64, shape=gas.shape)
+        self.excess = ti.field(ti.f32, shape=gas.shape)     # (a descent's step, not a balance)
         self.peak = ti.field(f64, shape=())
         self.last_rounds = 0
         self.rounds = 0              # summed over steps (a diagnostic, read by the bench)
@@ -64,7 +64,7 @@ class ClosePackProjection:
                 a = ip.eps_s[I]
                 e = ti.max(a - self.eps_cp - TARGET, 0.0)
                 ti.atomic_max(self.peak[None], a)
-            self.excess[I] = e
+            self.excess[I] = ti.cast(e, ti.f32)
         return self.peak[None]
 
     @ti.kernel

@@ -252,7 +252,8 @@ class MPPIC(PackingCorrection):
                 for a in ti.static(range(3)):
                     ug[a] = fm[a, 0]
                     gp[a] = fm[a, 1]
-                    gt[a] = fm[a, 2]
+                    if ti.static(not self.implicit):
+                        gt[a] = fm[a, 2]
                 eg = ti.cast(ip.interp_cell(g.eps_g, x, own), f32)
                 eg_d = ti.min(ti.max(eg, 1.0 - eps_cp), ti.cast(1.0 - 1e-7, f32))
                 es_d = 1.0 - eg_d

@@ -99,7 +99,7 @@ class PackingCorrection:
         es_o = ip.eps_s[own]
         if es_o > self.eps_cp + RELIEF_MARGIN and ip.pred_vol[own] > 0.0:
             lam = ti.min(DISPERSAL_RATE * (es_o - self.eps_cp - RELIEF_MARGIN) / self.eps_cp, DISPERSAL_MAX)
-            cen = ip.pred_vol_x[own] / ip.pred_vol[own]
+            cen = ip.predicted_centroid(own)
             dx += self._spread_where_room(x, dx, lam * (x - cen), own)
         # at most one face crossed per axis (the wall and outlet logic's premise)
         for a in ti.static(range(3)):

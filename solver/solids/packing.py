@@ -65,7 +65,6 @@ class ImplicitPacking:
         self.system = FaceSystem(gas, max_iterations=200, preconditioner="mg")
         fshape = [tuple(gas.shape[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
         self.uc = [ti.field(f32, shape=fshape[a]) for a in range(3)]
-        self.dcoef = [ti.field(f64, shape=fshape[a]) for a in range(3)]
         self.last_iterations = 0
 
     @ti.func
@@ -89,7 +88,6 @@ class ImplicitPacking:
         ti.loop_config(serialize=self.g.serial)
         for I in ti.grouped(ti.ndrange(*self.uc[a].shape)):
             c = 0.0
-            dc = 0.0
             if g.face_kind[a][I] == INTERIOR:
                 ea = ti.Vector([0, 0, 0])
                 ea[a] = 1
@@ -106,9 +104,8 @@ class ImplicitPacking:
                 if af > 1e-12:
                     dc = dt * self.dtau_da(af) / self.rho_p
                     c = ti.min(dt * dc / (h * h), self.max_coupling)
-                    dc = c * h * h / dt
+            # the face's D (capped with c) is c h^2 / dt: ``_correction`` takes it from c
             self.system.cf[a][I] = c
-            self.dcoef[a][I] = dc
 
     @ti.kernel
     def _assemble(self) -> ti.f64:
@@ -135,21 +132,23 @@ class ImplicitPacking:
         return total
 
     @ti.kernel
-    def _correction(self, a: ti.template()):
+    def _correction(self, a: ti.template(), dt: ti.f64):
         g = self.g
         x = ti.static(self.system.x)
         h = ti.static(g.h[a])
         ti.loop_config(serialize=self.g.serial)
         for I in ti.grouped(ti.ndrange(*self.uc[a].shape)):
             u = 0.0
-            if self.dcoef[a][I] > 0.0:
+            # the face's (capped) D, as ``_faces`` capped it
+            dc = self.system.cf[a][I] * h * h / dt
+            if dc > 0.0:
                 ea = ti.Vector([0, 0, 0])
                 ea[a] = 1
                 L, _ = g.wrap_cell(I - ea)
                 R, _ = g.wrap_cell(I)
                 af = 0.5 * (x[L] + x[R])
                 if af > 1e-6:
-                    u = -self.dcoef[a][I] * (x[R] - x[L]) / h / af
+                    u = -dc * (x[R] - x[L]) / h / af
             self.uc[a][I] = ti.cast(u, f32)
 
     @ti.kernel
@@ -176,6 +175,6 @@ class ImplicitPacking:
         total = self._assemble()
         self.last_iterations = self.system.solve_system(1e-6 * total + 1e-300, warm=True)
         for a in range(3):
-            self._correction(a)
+            self._correction(a, dt)
         for a in range(3):
             self._wall_faces(a)

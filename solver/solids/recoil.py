@@ -33,9 +33,11 @@ class StopReaction:
         # per axis and direction of the stopped motion (0: +, 1: -): the reaction (N s) and
         # the mass stopped (kg) against each cell, the mass stopped in each cell; what each
         # cell takes of the reaction; its solids mass after the correction
+        # (the masses in f32: they only share the reaction out, each share's remainder passes
+        # on, so the momentum handed out is the momentum owed whatever their rounding)
         self.recoil = [ti.Vector.field(3, f64, shape=gas.shape) for _ in range(2)]
-        self.incoming = [ti.Vector.field(3, f64, shape=gas.shape) for _ in range(2)]
-        self.stopped = [ti.Vector.field(3, f64, shape=gas.shape) for _ in range(2)]
+        self.incoming = [ti.Vector.field(3, ti.f32, shape=gas.shape) for _ in range(2)]
+        self.stopped = [ti.Vector.field(3, ti.f32, shape=gas.shape) for _ in range(2)]
         self.taken = ti.Vector.field(3, f64, shape=gas.shape)
         self.cell_mass = ti.field(f64, shape=gas.shape)
 
@@ -48,10 +50,11 @@ class StopReaction:
         """``fld[I][a] += val``, with ``plain`` a plain load and store: in a scatter's block
         pass (``Interphase.scatter``) no other thread writes that entry, and Taichi would
         make the ``+=`` an atomic (an f64 compare-and-swap on the CPU)."""
+        v = ti.cast(val, fld.dtype)
         if ti.static(plain):
-            fld[I][a] = fld[I][a] + val
+            fld[I][a] = fld[I][a] + v
         else:
-            fld[I][a] += val
+            fld[I][a] += v
 
     @ti.func
     def owe(self, own, a: ti.template(), k: ti.template(), j, m_p, slot, plain: ti.template()):
