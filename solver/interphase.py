@@ -37,7 +37,7 @@ Shared by every solids model. Kernels:
   of the face's gas velocity, pressure gradient and solid-stress gradient along that axis
   (``face_at_cells``, a 3x2 f32 matrix, 3x3 with the stress gradient; ``face_value``
   gives one face's), so that the
-  parcel push gathers all nine in one trilinear pass over the cell centres
+  parcel push gathers them (six or nine) in one trilinear pass over the cell centres
   (``interp_faces``). ``face_pressure_gradient`` returns one axis's face gradients for the
   diagnostics (the inlet pressure of ``pressure_drop_Pa``). At boundary faces the pressure
   gradient on a wall face is taken from the interior face across its cell, on an inlet face
