@@ -229,9 +229,10 @@ def serial_scatter() -> bool:
 
 
 def scatter_blocks() -> int:
-    """How many parcel blocks a scatter runs as, one thread each, where the scatters would
-    otherwise run on one thread (``serial_scatter``): the CPU's threads there, else 1
-    (``solver.parcels.slab_partition``; 1 keeps the single loop: one thread, or atomics).
+    """How many threads a scatter's block passes run on (two blocks a thread, one pass each
+    colour), where the scatters would otherwise run on one thread (``serial_scatter``): the
+    CPU's threads there, else 1 (``solver.parcels.slab_partition``; 1 keeps the single
+    loop: one thread, or atomics).
     ``$REACTOR_DESIGNER_SCATTER_BLOCKS`` sets it (1 turns the partition off)."""
     key = _state["arch"]
     if key is None or not serial_scatter():
