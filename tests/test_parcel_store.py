@@ -6,13 +6,16 @@ import taichi as ti
 def test_sort_orders_parcels_by_cell_and_keeps_each_parcels_fields(fresh_taichi):
     """After a sort the parcels lie in cell order, removed ones are gone, and every parcel
     still carries its own position, velocity, diameter, weight, f64 density and f32 and f64
-    scalars (the f64 ones sort through the position's buffer): each parcel is found again
-    by an id in one of its scalars."""
+    scalars (the f64 ones sort as bit patterns through an i32 buffer, the f32 ones through
+    an f32 one): each parcel is found again by an id in one of its scalars, and each field
+    comes back bit for bit, an f64 scalar of subnormal, huge, negative and signed-zero
+    values included."""
     from solver.parcels.store import ParcelStore
     shape, h = (4, 3, 5), (0.1, 0.1, 0.1)
     pc = ParcelStore(300, shape, (0.0, 0.0, 0.0), h, density_f64=True)
     ident = pc.register_scalar("id", -1.0, ti.f64)
     pc.register_scalar("temperature", 300.0)
+    pc.register_scalar("extreme", 0.0, ti.f64)
     rng = np.random.default_rng(4)
     n = 250
     x = rng.random((n, 3)) * np.array(shape) * np.array(h)
@@ -21,7 +24,8 @@ def test_sort_orders_parcels_by_cell_and_keeps_each_parcels_fields(fresh_taichi)
     rho = 1500.0 + rng.random(n) * 1e-3          # differs below f32's resolution
     w = rng.uniform(1.0, 1e3, n).astype(np.float32)
     temp = rng.uniform(300.0, 1000.0, n).astype(np.float32)
-    pc.add(x, v, d, rho, w, {"id": np.arange(n, dtype=float), "temperature": temp})
+    extreme = rng.choice([5e-324, -2.2e-308, 1.7e308, -0.0, 0.0, -1.0 / 3.0, np.pi * 1e-200], n)
+    pc.add(x, v, d, rho, w, {"id": np.arange(n, dtype=float), "temperature": temp, "extreme": extreme})
     cell = pc.cell.to_numpy()
     removed = rng.choice(n, 30, replace=False)
     cell[removed] = -1
@@ -42,3 +46,48 @@ def test_sort_orders_parcels_by_cell_and_keeps_each_parcels_fields(fresh_taichi)
     np.testing.assert_array_equal(pc.w.to_numpy()[:k], w[ids])
     np.testing.assert_array_equal(pc.rho.to_numpy()[:k], rho[ids])
     np.testing.assert_array_equal(pc.scalars["temperature"].to_numpy()[:k], temp[ids])
+    np.testing.assert_array_equal(pc.scalars["extreme"].to_numpy()[:k].view(np.int64),
+                                  extreme[ids].view(np.int64))
+
+
+def test_remembered_start_position_comes_back_within_a_billionth_of_a_cell(fresh_taichi):
+    """MP-PIC keeps where each parcel's step began (``ParcelStore.remember_start``) as its
+    cell and its fixed-point offset in the cell, with a 3-bit mask: the position read back
+    (``started_at``) is within 2^-29 of a cell of the f64 one on every axis, at any offset
+    within the cell and in a grid not at the origin, and the bits come back as set, with
+    those added later (``add_start_bits``)."""
+    from solver.parcels.store import ParcelStore
+    shape, h, origin = (7, 3, 11), (0.1, 0.05, 0.2), (-1.3, 2.0, 0.7)
+    pc = ParcelStore(2000, shape, origin, h)
+    rng = np.random.default_rng(7)
+    n = 2000
+    frac = rng.random((n, 3))
+    frac[:6] = [[0, 0, 0], [1 - 1e-12, 0.5, 1 - 1e-12], [0.5, 0, 1 - 2 ** -30],
+                [1e-15, 1e-15, 1e-15], [0.999999, 0.000001, 0.5], [0.25, 0.75, 0.125]]
+    x = np.array(origin) + frac * np.array(shape) * np.array(h)
+    bits = rng.integers(0, 8, n).astype(np.int32)
+    more = rng.integers(0, 8, n).astype(np.int32)
+    pc.add(x, np.zeros((n, 3)), np.full(n, 1e-4), np.full(n, 2500.0), np.ones(n))
+
+    @ti.kernel
+    def keep(xs: ti.types.ndarray(), b: ti.types.ndarray(), b2: ti.types.ndarray()):
+        for p in range(n):
+            pc.remember_start(p, ti.Vector([xs[p, 0], xs[p, 1], xs[p, 2]], dt=ti.f64), b[p])
+        for p in range(n):
+            pc.add_start_bits(p, b2[p])
+
+    @ti.kernel
+    def back(out: ti.types.ndarray(), b: ti.types.ndarray()):
+        for p in range(n):
+            s = pc.started_at(p)
+            for a in ti.static(range(3)):
+                out[p, a] = s[a]
+            b[p] = pc.start_bits(p)
+
+    keep(x, bits, more)
+    out = np.zeros((n, 3))
+    got = np.zeros(n, np.int32)
+    back(out, got)
+    err = np.abs(out - x) / np.array(h)
+    assert err.max() <= 2.0 ** -29 * 1.01, err.max()
+    np.testing.assert_array_equal(got, bits | more)

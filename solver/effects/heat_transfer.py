@@ -75,8 +75,9 @@ class HeatTransfer(Effect):
         self.per_parcel_heat_capacity = self.uniform_heat_capacity is None     # a plain bool for the kernels
         self.c_parcel = self.pc.register_scalar("heat_capacity", cps[0]) if self.per_parcel_heat_capacity else None
         # a parcel's conductance W h_p A_p (W/K) goes from the exchange's deposit to the
-        # parcels' update of the same step in the parcel store's scratch (``scratch_s``: the
-        # effects run after the solids' push and correction, which hand values on in it)
+        # parcels' update of the same step in the parcel store's scratch (``scratch_v``'s
+        # first component: the effects run after the solids' push and correction, which hand
+        # values on in it)
         self._k_sum = ti.field(f64, shape=self.gas.shape)
         self._kt_sum = ti.field(f64, shape=self.gas.shape)
         self._T_lin = ti.field(f64, shape=self.gas.shape)
@@ -212,7 +213,7 @@ class HeatTransfer(Effect):
                 ha = w * nu * film[2] * math.pi * d
                 mc = w * ti.cast(self.pc.rho[p], f64) * (math.pi / 6.0) * d ** 3 * self.parcel_heat_capacity(p)
                 kp = ha * mc / (mc + dt * ha)
-                self.pc.scratch_s[p] = ti.cast(ha, f32)
+                self.pc.scratch_v[p][0] = ti.cast(ha, f32)
                 self._k_sum[I] += kp
                 self._kt_sum[I] += kp * ti.cast(self.T_parcel[p], f64)
 
@@ -262,7 +263,7 @@ class HeatTransfer(Effect):
                 d = ti.cast(self.pc.d[p], f64)
                 mc = ti.cast(self.pc.w[p], f64) * ti.cast(self.pc.rho[p], f64) * (math.pi / 6.0) * d ** 3 \
                     * self.parcel_heat_capacity(p)
-                ha = ti.cast(self.pc.scratch_s[p], f64)
+                ha = ti.cast(self.pc.scratch_v[p][0], f64)
                 T_p = ti.cast(self.T_parcel[p], f64)
                 self.T_parcel[p] = ti.cast((mc * T_p + dt * ha * self._T_lin[I]) / (mc + dt * ha), f32)
 

@@ -4,14 +4,20 @@ Per parcel (bytes): position f64 x3 (24; f32 would resolve only 2 um in a 16 m v
 velocity f32 x3 (12), diameter, density, weight (real particles per parcel) and the last
 linearised drag rate D_p = beta / (eps_s rho_p) in f32 (16), the last non-drag
 acceleration f32 x3 (12: gravity and pressure gradient, for the gas's drag sums), cell
-index i32 (4): 68 bytes, plus 44 bytes of sort buffers = 112 bytes (113 with the scatters'
+index i32 (4): 68 bytes, plus 28 bytes of sort buffers = 96 bytes (97 with the scatters'
 slab partition, ``solver.parcels.slab_partition``, on a CPU with a few threads); an f64
-density or scalar (``density_f64``, ``register_scalar``) adds its 8 bytes and sorts through
-the position's buffer. Active parcels occupy ``[0, n)``; a removed
-parcel gets ``cell = -1`` and is dropped by the next ``compact_and_sort``.
+density or scalar (``density_f64``, ``register_scalar``) adds 4 or 8 bytes. Active parcels
+occupy ``[0, n)``; a removed parcel gets ``cell = -1`` and is dropped by the next
+``compact_and_sort``.
 
 The counting sort (by linear cell index) keeps parcels of a cell contiguous in memory, so
-the deposition and interpolation kernels touch the grid with locality.
+the deposition and interpolation kernels touch the grid with locality. Its buffers are the
+permutation (i32), one f32 x3 and one i32 x3 a parcel: an f32 field sorts through the
+first, an f64 one (a position's component, an f64 scalar) through two i32 of the second as
+its bit pattern, so every field comes back bit for bit. Between sorts a step's kernels use
+the same 28 bytes as scratch (``scratch_i``, ``scratch_v``, ``remember_start``,
+``keep_shift``): an f64 x3 buffer of the position's type took 24 bytes more (the FCC
+regenerator's parcels 129 B against the target's 120 before 2026-12-24).
 """
 import numpy as np
 import taichi as ti
@@ -20,6 +26,13 @@ from .. import runtime
 from .slab_partition import SlabPartition
 
 f32, f64 = ti.f32, ti.f64
+
+#: a remembered start position (``remember_start``) is its cell and its offset in the cell in
+#: fixed point, 2^28 steps a cell (0.4 nm in a 10 cm cell; f32 would resolve 6 nm at the
+#: cell's far side), offsets within 8 cells of the cell representable
+START_STEPS_PER_CELL = 2 ** 28
+#: cells a grid may have so that a cell index and 3 bits share one i32 (``remember_start``)
+MAX_CELLS = 2 ** 28
 
 # below this capacity the scatters keep their single loop: a second thread's dispatch (about
 # 0.1 ms on the CI machines) costs more than it saves on a few thousand parcels
@@ -49,18 +62,21 @@ class ParcelStore:
         self.drag_rate = ti.field(f32, shape=cap)
         self.acc = ti.Vector.field(3, f32, shape=cap)
         self.cell = ti.field(ti.i32, shape=cap)
+        if n_cells > MAX_CELLS:
+            raise ValueError(f"grid of {n_cells} cells: the parcel store holds a cell index in 28 bits "
+                             f"(at most {MAX_CELLS} cells); use coarser cells")
         # sort buffers
         self._perm = ti.field(ti.i32, shape=cap)
-        self._tmp_v64 = ti.Vector.field(3, f64, shape=cap)
         self._tmp_v32 = ti.Vector.field(3, f32, shape=cap)
-        self._tmp_s32 = ti.field(f32, shape=cap)
+        self._tmp_i32 = ti.Vector.field(3, ti.i32, shape=cap)
         # the sort's buffers hold nothing between sorts: a step's kernels may hand a value
-        # per parcel on to a later kernel of the same step through them (MP-PIC: from the
-        # push to the end of the correction, where the step began, the acceleration left to
-        # cancel, the axes a wall reflected on), never across steps (a sort may come between)
-        self.scratch_x = self._tmp_v64
+        # per parcel on to a later kernel of the same step through them, never across steps
+        # (a sort may come between). ``scratch_i`` (i32) and ``scratch_v`` (f32 x3) directly;
+        # the i32 x3 buffer through ``remember_start``/``started_at`` (where a step began,
+        # MP-PIC: to the end of the correction) or ``keep_shift``/``kept_shift`` (an f32
+        # displacement: the separation sweeps of DEM and CGHS)
+        self.scratch_i = self._perm
         self.scratch_v = self._tmp_v32
-        self.scratch_s = self._tmp_s32
         self._count = ti.field(ti.i32, shape=n_cells + 1)
         self._n_field = ti.field(ti.i32, shape=())
         # per-parcel scalars that effects register (temperature, heat capacity, ...): f32
@@ -177,8 +193,7 @@ class ParcelStore:
 
     def memory_bytes(self) -> int:
         wide = sum(1 for f in self.scalars.values() if f.dtype == f64)
-        return self.capacity * (112 + 4 * len(self.scalars) + 4 * wide
-                                + (12 if self.density_f64 else 0) + (8 if wide and not self.density_f64 else 0)
+        return self.capacity * (96 + 4 * len(self.scalars) + 4 * wide + (4 if self.density_f64 else 0)
                                 + (1 if self.partition.on else 0))
 
     # ------------------------------------------------------------------ kernels
@@ -190,6 +205,56 @@ class ParcelStore:
             i[b] = ti.min(ti.max(ti.cast(ti.floor((x[b] - self.origin[b]) / self.h[b]), ti.i32), 0),
                           self.grid_shape[b] - 1)
         return (i[0] * self.grid_shape[1] + i[1]) * self.grid_shape[2] + i[2]
+
+    @ti.func
+    def remember_start(self, p, x, bits):
+        """Keep x (f64 x3) as where parcel p's step began, with a mask of 3 bits
+        (``start_bits``): its cell in ``scratch_i`` (with the bits), its offset from the
+        cell's lower corner in fixed point in the i32 x3 buffer (``START_STEPS_PER_CELL``)."""
+        i = ti.Vector([0, 0, 0])
+        for b in ti.static(range(3)):
+            i[b] = ti.min(ti.max(ti.cast(ti.floor((x[b] - self.origin[b]) / self.h[b]), ti.i32), 0),
+                          self.grid_shape[b] - 1)
+            q = (x[b] - self.origin[b] - ti.cast(i[b], f64) * self.h[b]) * (START_STEPS_PER_CELL / self.h[b])
+            self._tmp_i32[p][b] = ti.cast(ti.min(ti.max(ti.floor(q + 0.5), -2147483647.0), 2147483647.0), ti.i32)
+        c = (i[0] * self.grid_shape[1] + i[1]) * self.grid_shape[2] + i[2]
+        self._perm[p] = (c << 3) | (bits & 7)
+
+    @ti.func
+    def started_at(self, p):
+        """The position ``remember_start`` kept for parcel p (f64 x3, to 2^-29 of a cell)."""
+        c = self._perm[p] >> 3
+        nyz = self.grid_shape[1] * self.grid_shape[2]
+        i = ti.Vector([c // nyz, (c // self.grid_shape[2]) % self.grid_shape[1], c % self.grid_shape[2]])
+        x = ti.Vector([0.0, 0.0, 0.0], dt=f64)
+        for b in ti.static(range(3)):
+            x[b] = self.origin[b] + (ti.cast(i[b], f64) + ti.cast(self._tmp_i32[p][b], f64)
+                                     * (1.0 / START_STEPS_PER_CELL)) * self.h[b]
+        return x
+
+    @ti.func
+    def start_bits(self, p):
+        """The bit mask kept with the start position (``remember_start``)."""
+        return self._perm[p] & 7
+
+    @ti.func
+    def add_start_bits(self, p, bits):
+        """Sets ``bits`` (3 bits) in the mask kept with the start position."""
+        self._perm[p] |= bits & 7
+
+    @ti.func
+    def keep_shift(self, p, dsp):
+        """Keep an f32 x3 displacement for parcel p (in the i32 x3 buffer, as its bits)."""
+        for b in ti.static(range(3)):
+            self._tmp_i32[p][b] = ti.bit_cast(ti.cast(dsp[b], f32), ti.i32)
+
+    @ti.func
+    def kept_shift(self, p):
+        """The displacement ``keep_shift`` kept (f64 x3 of its f32 values)."""
+        s = ti.Vector([0.0, 0.0, 0.0], dt=f64)
+        for b in ti.static(range(3)):
+            s[b] = ti.cast(ti.bit_cast(self._tmp_i32[p][b], f32), f64)
+        return s
 
     @ti.kernel
     def _update_cells(self, n: ti.i32):
@@ -228,23 +293,48 @@ class ParcelStore:
                 self._perm[slot] = p
 
     @ti.kernel
-    def _gather(self, src: ti.template(), tmp: ti.template(), m: ti.i32):
-        """``src[k] = src[perm[k]]`` for the first m slots, through ``tmp``, the sort buffer of
-        src's type."""
+    def _gather_v32(self, src: ti.template(), m: ti.i32):
+        """``src[k] = src[perm[k]]`` for the first m slots of an f32 x3 field."""
         for k in range(m):
-            tmp[k] = src[self._perm[k]]
+            self._tmp_v32[k] = src[self._perm[k]]
         for k in range(m):
-            src[k] = tmp[k]
+            src[k] = self._tmp_v32[k]
+
+    @ti.kernel
+    def _gather_f32(self, src: ti.template(), m: ti.i32):
+        """The same for an f32 scalar, through the first component of the f32 x3 buffer."""
+        for k in range(m):
+            self._tmp_v32[k][0] = src[self._perm[k]]
+        for k in range(m):
+            src[k] = self._tmp_v32[k][0]
+
+    @ti.func
+    def _put_f64(self, k, value):
+        """An f64's bit pattern into two i32 of slot k of the i32 x3 buffer."""
+        u = ti.bit_cast(ti.cast(value, f64), ti.i64)
+        self._tmp_i32[k][0] = ti.cast(u >> 32, ti.i32)
+        self._tmp_i32[k][1] = ti.cast(u, ti.i32)          # the low 32 bits
+
+    @ti.func
+    def _get_f64(self, k):
+        low = ti.cast(self._tmp_i32[k][1], ti.i64) & ((ti.cast(1, ti.i64) << 32) - 1)
+        return ti.bit_cast((ti.cast(self._tmp_i32[k][0], ti.i64) << 32) | low, f64)
 
     @ti.kernel
     def _gather_f64(self, src: ti.template(), m: ti.i32):
-        """``_gather`` for an f64 scalar, through the first component of the position's sort
-        buffer (free once the positions are sorted): an f64 buffer of its own took 8 bytes a
-        parcel."""
+        """The same for an f64 scalar, as bits through the i32 x3 buffer (bit for bit)."""
         for k in range(m):
-            self._tmp_v64[k][0] = src[self._perm[k]]
+            self._put_f64(k, src[self._perm[k]])
         for k in range(m):
-            src[k] = self._tmp_v64[k][0]
+            src[k] = self._get_f64(k)
+
+    @ti.kernel
+    def _gather_position(self, a: ti.template(), m: ti.i32):
+        """The same for component a of the f64 positions."""
+        for k in range(m):
+            self._put_f64(k, self.x[self._perm[k]][a])
+        for k in range(m):
+            self.x[k][a] = self._get_f64(k)
 
     def compact_and_sort(self):
         """Drop removed parcels and order the rest by cell (counting sort)."""
@@ -254,14 +344,15 @@ class ParcelStore:
         self._count_cells(n)
         m = int(self._prefix_sum())
         self._scatter(n)
-        self._gather(self.x, self._tmp_v64, m)
-        self._gather(self.v, self._tmp_v32, m)
-        self._gather(self.acc, self._tmp_v32, m)
+        for a in range(3):
+            self._gather_position(a, m)
+        self._gather_v32(self.v, m)
+        self._gather_v32(self.acc, m)
         for fld in (self.d, self.w, self.drag_rate, self.rho, *self.scalars.values()):
             if fld.dtype == f64:
                 self._gather_f64(fld, m)
             else:
-                self._gather(fld, self._tmp_s32, m)
+                self._gather_f32(fld, m)
         self.n = m
         self._update_cells(m)
         self.partition.update(self.cell, m)

@@ -239,7 +239,7 @@ class CGHSEngine(ParticleBox):
     @ti.kernel
     def _round(self, n: ti.i32, h: ti.f64, inv_dt: ti.f64, first: ti.i32, reach: ti.f64) -> ti.i32:
         """One collision round: every particle picks its first partner within h (into the
-        store's ``scratch_s``), then each mutual pair and each wall pick collides. After the
+        store's ``scratch_i``), then each mutual pair and each wall pick collides. After the
         first round only particles near one the last round changed (a ``dirty`` cell
         among their 27) look again: elsewhere nothing changed, and nothing was picked
         that did not collide. ``reach``: no pair farther apart than this can meet in h."""
@@ -279,17 +279,17 @@ class CGHSEngine(ParticleBox):
                         if tw <= best_t:
                             best_t = tw
                             best = WALL_CODE - (2 * a + side)
-            pc.scratch_s[i] = ti.cast(best, f32)
+            pc.scratch_i[i] = ti.cast(best, ti.i32)
         ti.loop_config(serialize=self.serial)
         for c in range(cl.n_cells):
             self.dirty[c] = 0
         hits = 0
         ti.loop_config(serialize=self.serial_pairs)
         for i in range(n):
-            code = ti.cast(pc.scratch_s[i], ti.i32)
+            code = pc.scratch_i[i]
             if code >= 0:
                 j = code
-                if j > i and ti.cast(pc.scratch_s[j], ti.i32) == i:
+                if j > i and pc.scratch_i[j] == i:
                     self._pair_impulse(i, j, h, inv_dt)
                     hits += 1
             elif code <= ti.cast(WALL_CODE, ti.i32):
@@ -390,13 +390,13 @@ class CGHSEngine(ParticleBox):
 
     @ti.kernel
     def _project(self, n: ti.i32):
-        """The separation sweep's displacements (``scratch_x``) applied, and summed in
+        """The separation sweep's displacements (``ParcelStore.kept_shift``) applied, and summed in
         ``scratch_v``; none that would put a centre in a solid cell."""
         pc = self.pc
         ti.loop_config(serialize=self.serial)
         for p in range(n):
             if pc.cell[p] >= 0:
-                dsp = pc.scratch_x[p]
+                dsp = pc.kept_shift(p)
                 x = self._wrap(pc.x[p] + dsp)
                 for b in ti.static(range(3)):
                     if ti.static(not self.periodic[b]):

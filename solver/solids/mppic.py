@@ -312,8 +312,7 @@ class MPPIC(PackingCorrection):
                 pc.acc[p], pc.scratch_v[p] = self._predicted_acc(acc, acc + acc_drag, (vw - vt) / dtf)
                 # for the end of the correction (_keep_realised_velocity): where the step began,
                 # and the axes a wall reflected the parcel on
-                pc.scratch_x[p] = x
-                pc.scratch_s[p] = self._reflected_bits(ti.cast(0.0, f32), vt, vw)
+                pc.remember_start(p, x, self._reflected_bits(0, vt, vw))
                 if left == 0 and (vw - vt).norm() > 0.0:
                     m_p = self._mass(p)
                     self.wall_impulse[0] += m_p * ti.cast(vw - vt, f64)

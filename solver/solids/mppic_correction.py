@@ -116,17 +116,18 @@ class PackingCorrection:
             if left == 0:
                 pc.acc[p], pc.scratch_v[p] = self._predicted_acc(pc.acc[p], pc.scratch_v[p],
                                                                  (ti.cast(vw, f32) - v) * inv_dt)
-                pc.scratch_s[p] = self._reflected_bits(pc.scratch_s[p], vn, vw)
+                pc.add_start_bits(p, self._reflected_bits(0, vn, vw))
 
     @ti.func
     def _reflected_bits(self, bits, v_before, v_after):
-        """``bits`` (an f32 holding a bit mask: a sort buffer keeps it) with bit a set where a
-        wall reflection changed component a of the velocity."""
+        """``bits`` (an i32 bit mask, kept with the step's start position:
+        ``ParcelStore.remember_start``) with bit a set where a wall reflection changed
+        component a of the velocity."""
         b = ti.cast(bits, ti.i32)
         for a in ti.static(range(3)):
             if v_after[a] != v_before[a]:
                 b |= 1 << a
-        return ti.cast(b, f32)
+        return b
 
     @ti.kernel
     def _keep_realised_velocity(self, n: ti.i32, dt: ti.f64, colour: ti.i32):
@@ -161,8 +162,8 @@ class PackingCorrection:
         m_p = self._mass(p)
         v = pc.v[p]
         vn = v
-        moved = pc.x[p] - pc.scratch_x[p]
-        bits = ti.cast(pc.scratch_s[p], ti.i32)
+        moved = pc.x[p] - pc.started_at(p)
+        bits = pc.start_bits(p)
         for a in ti.static(range(3)):
             if ti.static(g.periodic[a]):
                 L = g.h[a] * g.shape[a]

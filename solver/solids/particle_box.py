@@ -139,7 +139,7 @@ class ParticleBox:
     def _separation(self, n: ti.i32) -> ti.f64:
         """Per particle the displacement that removes half of each overlap with another
         particle (the partner moves the other half) and all of its overlap with a wall,
-        along the line of centres (a Jacobi sweep, held in the store's ``scratch_x``);
+        along the line of centres (a Jacobi sweep, held in f32 by the store's ``keep_shift``);
         returns the largest overlap relative to the diameter."""
         pc = self.pc
         cl = self.cells
@@ -170,7 +170,7 @@ class ParticleBox:
                             if gap < ri:
                                 dsp[a] += (ri - gap) if side == 0 else -(ri - gap)
                                 ti.atomic_max(worst, (ri - gap) / (2.0 * ri))
-            pc.scratch_x[i] = dsp
+            pc.keep_shift(i, dsp)
         return worst
 
     @ti.kernel
@@ -178,7 +178,7 @@ class ParticleBox:
         pc = self.pc
         for p in range(n):
             if pc.cell[p] >= 0:
-                x = self._wrap(pc.x[p] + pc.scratch_x[p])
+                x = self._wrap(pc.x[p] + pc.kept_shift(p))
                 for b in ti.static(range(3)):
                     if ti.static(not self.periodic[b]):
                         x[b] = ti.min(ti.max(x[b], self.lo[b]), self.hi[b])
