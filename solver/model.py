@@ -300,7 +300,7 @@ class Model:
         out_kg = float(self.solids.removed_mass.to_numpy().sum())
         out_n = int(self.solids.removed_count.to_numpy().sum())
         in_kg = cyclone_kg = 0.0
-        resort = False
+        placed = False
         self.last_flow = None
         if self.solids_flow is not None:
             with phase(t, "solids_flow"):
@@ -311,9 +311,9 @@ class Model:
             in_kg = fl.injected_kg
             self.solids_in_kg += in_kg
             self.cyclone_kg += cyclone_kg
-            resort = fl.injected_n > 0 or fl.returned_n > 0   # new or moved parcels: sort them into place
+            placed = fl.injected_n > 0 or fl.returned_n > 0   # new or moved parcels
             projection = getattr(self.solids, "projection", None)
-            if resort and projection is not None:
+            if placed and projection is not None:
                 # parcels fed or returned where the bed is packed (a feed of voidage 0.4, a
                 # dipleg into a dense bed) overpack their cell until the next correction: the
                 # close-pack projection places them now, as it placed the others
@@ -344,9 +344,15 @@ class Model:
         self.parcels_out += out_n
         self.step_count += 1
         self.time_s += dt
-        if out_n or resort or self.step_count % self.scene.numerics.sort_interval_steps == 0:
+        if self.step_count % self.scene.numerics.sort_interval_steps == 0:
             with phase(t, "sort"):
                 self.parcels.compact_and_sort()
+        elif out_n:
+            # parcels that left: their slots refilled from the end (the next step's sums
+            # must not meet them again); fed and returned parcels wait for the periodic
+            # sort, as moved ones do (a flow scene sorted every step: 4-5 % of the FCC's)
+            with phase(t, "sort"):
+                self.parcels.compact()
         report = StepReport(dt, led.inflow_kg, led.outflow_kg, led.accumulation_kg, led.iterations, led.converged,
                             out_kg, out_n, float(self.solids.max_speed[None]), float(self.solids.max_travel[None]),
                             vmax, bool(bad_gas == 0 and np.isfinite(self.solids.max_speed[None])

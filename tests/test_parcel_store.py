@@ -91,3 +91,44 @@ def test_remembered_start_position_comes_back_within_a_billionth_of_a_cell(fresh
     err = np.abs(out - x) / np.array(h)
     assert err.max() <= 2.0 ** -29 * 1.01, err.max()
     np.testing.assert_array_equal(got, bits | more)
+
+
+def test_compaction_drops_removed_parcels_and_moves_only_the_last_live_ones(fresh_taichi):
+    """``compact`` (a step whose parcels left, between sorts): the removed parcels are gone,
+    every live one keeps all its fields, and only live parcels from beyond the new count
+    moved, each into a removed parcel's slot: the others keep their slots (and so their
+    order by cell)."""
+    from solver.parcels.store import ParcelStore
+    shape, h = (4, 3, 5), (0.1, 0.1, 0.1)
+    pc = ParcelStore(400, shape, (0.0, 0.0, 0.0), h, density_f64=True)
+    ident = pc.register_scalar("id", -1.0, ti.f64)
+    pc.register_scalar("temperature", 300.0)
+    rng = np.random.default_rng(11)
+    n = 333
+    x = rng.random((n, 3)) * np.array(shape) * np.array(h)
+    v = rng.standard_normal((n, 3)).astype(np.float32)
+    d = rng.uniform(5e-5, 5e-4, n).astype(np.float32)
+    rho = 1500.0 + rng.random(n) * 1e-3
+    w = rng.uniform(1.0, 1e3, n).astype(np.float32)
+    temp = rng.uniform(300.0, 1000.0, n).astype(np.float32)
+    pc.add(x, v, d, rho, w, {"id": np.arange(n, dtype=float), "temperature": temp})
+    cell = pc.cell.to_numpy()
+    removed = np.concatenate([rng.choice(n - 10, 40, replace=False), [n - 1, n - 3]])
+    cell[removed] = -1
+    pc.cell.from_numpy(cell)
+    pc.compact()
+
+    live = n - len(removed)
+    assert pc.n == live
+    ids = ident.to_numpy()[:live].astype(int)
+    assert sorted(ids) == sorted(set(range(n)) - set(removed.tolist()))
+    kept = np.setdiff1d(np.arange(live), removed)
+    np.testing.assert_array_equal(ids[kept], kept)              # slots not removed: not moved
+    assert np.all(ids[np.intersect1d(removed, np.arange(live))] >= live)
+    np.testing.assert_array_equal(pc.x.to_numpy()[:live], x[ids])
+    np.testing.assert_array_equal(pc.v.to_numpy()[:live], v[ids])
+    np.testing.assert_array_equal(pc.d.to_numpy()[:live], d[ids])
+    np.testing.assert_array_equal(pc.w.to_numpy()[:live], w[ids])
+    np.testing.assert_array_equal(pc.rho.to_numpy()[:live], rho[ids])
+    np.testing.assert_array_equal(pc.scalars["temperature"].to_numpy()[:live], temp[ids])
+    assert np.all(pc.cell.to_numpy()[:live] >= 0)

@@ -165,11 +165,11 @@ class SolidsFlow:
         """Returns, then withdrawals, then inlets, for the step just taken (ending at t + dt)."""
         out = StepFlow()
         if self.returns or self.withdrawals:
-            cell, mass = self._cells(), self._masses()     # one read of the parcels a step
+            cell = self._cells()     # one read of the parcels' cells a step
         if self.returns:
-            out.returned_kg, out.returned_n = self._return(cell, mass)
+            out.returned_kg, out.returned_n = self._return(cell)
         if self.withdrawals:
-            out.withdrawn_kg, out.withdrawn_n = self._withdraw(cell, mass, t + dt, dt)
+            out.withdrawn_kg, out.withdrawn_n = self._withdraw(cell, t + dt, dt)
         for port in self.inlets:
             kg, n, hin = self._inject(port, t + dt, dt)
             out.injected_kg += kg
@@ -198,16 +198,25 @@ class SolidsFlow:
         self._cells_kernel(n, out)
         return out[:n]
 
-    def _masses(self) -> np.ndarray:
-        """Masses of the parcels below n in f64 from the f32 fields, as the solver's own mass
-        sums take them."""
-        n = self.pc.n
-        d = self.pc.d.to_numpy()[:n].astype(np.float64)
-        w = self.pc.w.to_numpy()[:n].astype(np.float64)
-        rho = self.pc.rho.to_numpy()[:n].astype(np.float64)
-        return w * rho * (math.pi / 6.0) * d ** 3
+    @ti.kernel
+    def _masses_kernel(self, idx: ti.types.ndarray(dtype=ti.i32, ndim=1), out: ti.types.ndarray(dtype=ti.f64, ndim=1),
+                       k: ti.i32):
+        for j in range(k):
+            p = idx[j]
+            out[j] = ti.cast(self.pc.w[p], f64) * ti.cast(self.pc.rho[p], f64) * (math.pi / 6.0) \
+                * ti.cast(self.pc.d[p], f64) ** 3
 
-    def _return(self, cell, mass):
+    def _masses(self, idx: np.ndarray) -> np.ndarray:
+        """Masses (f64) of the parcels ``idx``, as the parcel store's own mass sums take them
+        (``ParcelStore.total_mass``); only the candidates of a port: reading every parcel's
+        diameter, density and weight to the host took 5 % of the FCC regenerator's step."""
+        idx = np.ascontiguousarray(idx, np.int32)
+        out = np.empty(max(len(idx), 1), np.float64)
+        if len(idx):
+            self._masses_kernel(idx, out, len(idx))
+        return out[:len(idx)]
+
+    def _return(self, cell):
         left = np.flatnonzero(cell <= -2)
         if len(left) == 0:
             return 0.0, 0
@@ -218,7 +227,7 @@ class SolidsFlow:
         idx = left[take]
         if len(idx) == 0:
             return 0.0, 0
-        kg = float(mass[idx].sum())
+        kg = float(self._masses(idx).sum())
         # each returned parcel goes to the return point of the first port it left by
         port_of = np.full(len(idx), 0)
         fc = from_cell[take]
@@ -249,7 +258,7 @@ class SolidsFlow:
         for j in range(k):
             self.pc.cell[idx[j]] = -1
 
-    def _withdraw(self, cell, mass, t, dt):
+    def _withdraw(self, cell, t, dt):
         total_kg, total_n = 0.0, 0
         inventory = None
         for port in self.withdrawals:
@@ -265,7 +274,7 @@ class SolidsFlow:
             if len(cand) == 0:
                 continue
             self.rng.shuffle(cand)
-            m = mass[cand]
+            m = self._masses(cand)
             if mode == "free":
                 take = np.ones(len(cand), dtype=bool)
             else:

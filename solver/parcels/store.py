@@ -336,6 +336,51 @@ class ParcelStore:
         for k in range(m):
             self.x[k][a] = self._get_f64(k)
 
+    @ti.kernel
+    def _plan_compaction(self, n: ti.i32) -> ti.i32:
+        """Pairs (from, to) into the i32 x3 buffer: each removed parcel's slot below the
+        count of live ones takes a live parcel from above it, in index order on one thread
+        (a run repeats); returns the number of pairs and leaves the live count in
+        ``_n_field``."""
+        live = 0
+        for p in range(n):
+            if self.cell[p] >= 0:
+                live += 1
+        self._n_field[None] = live
+        k = 0
+        ti.loop_config(serialize=True)
+        for _ in range(1):
+            j = live
+            for p in range(live):
+                if self.cell[p] < 0:
+                    while self.cell[j] < 0:
+                        j += 1
+                    self._tmp_i32[k][0] = j
+                    self._tmp_i32[k][1] = p
+                    k += 1
+                    j += 1
+        return k
+
+    @ti.kernel
+    def _move_slots(self, fld: ti.template(), k: ti.i32):
+        for j in range(k):
+            fld[self._tmp_i32[j][1]] = fld[self._tmp_i32[j][0]]
+
+    def compact(self):
+        """Drop removed parcels (``cell = -1``) by moving the last live ones into their slots:
+        work in proportion to the parcels removed, where a sort reads every parcel. The
+        moved parcels leave their cells' order until the next sort (the scatters' slab
+        partition sends any parcel outside its block's slabs to its one-thread pass)."""
+        n = self.n
+        if n == 0:
+            return
+        k = int(self._plan_compaction(n))
+        if k:
+            for fld in (self.x, self.v, self.d, self.rho, self.w, self.drag_rate, self.acc, self.cell,
+                        *self.scalars.values()):
+                self._move_slots(fld, k)
+        self.n = int(self._n_field[None])
+
     def compact_and_sort(self):
         """Drop removed parcels and order the rest by cell (counting sort)."""
         n = self.n
