@@ -280,6 +280,11 @@ class Interphase:
             fld[J] += val
 
     @ti.func
+    def scatter_add(self, fld: ti.template(), J, val, plain: ti.template()):
+        """``_add`` for the bodies of other modules' scatters (the effects' deposits)."""
+        self._add(fld, J, val, plain)
+
+    @ti.func
     def stencil_slabs(self, x, own, margin: ti.template()):
         """The first and last x-slab (unwrapped) that the trilinear stencil of x, folded onto
         ``own`` where it leaves the gas, and ``own`` itself touch, widened by ``margin`` slabs

@@ -113,9 +113,9 @@ class CokeCombustion(Effect):
         self._sums.fill(0.0)
         self._clear_sources()
         if n:
-            self._oxygen_demand(n)
+            self.ip.scatter_passes(self._oxygen_demand, n)
             self._implicit_oxygen(dt)
-            self._burn(n, dt)
+            self.ip.scatter_passes(self._burn, n, dt)
         self._gas_update(dt)
         self.heat._temperature_from_enthalpy()
         s = self._sums.to_numpy()
@@ -144,17 +144,38 @@ class CokeCombustion(Effect):
         d = ti.cast(self.pc.d[p], f64)
         return ti.cast(self.pc.w[p], f64) * ti.cast(self.pc.rho[p], f64) * (np.pi / 6.0) * d ** 3
 
+    @ti.func
+    def _add_src(self, k: ti.template(), I, val, plain: ti.template()):
+        """``_src[k, I] += val``: a plain load and store where the scatter's pass owns the cell
+        (``Interphase.scatter_add``)."""
+        if ti.static(plain):
+            self._src[k, I] = self._src[k, I] + val
+        else:
+            self._src[k, I] += val
+
+    @ti.func
+    def _demand_one(self, p, _slot, plain: ti.template(), _arg):
+        I = self.ip.own_cell(self.pc.x[p])
+        m = self._mass(p)
+        k_c, _, r = self._rates(ti.cast(self.heat.T_parcel[p], f64))
+        # kept for the burn (the parcel's temperature is the same there): one evaluation of
+        # the rates' exponentials a step, and the O2 demand made of exactly the burn's rates
+        self.pc.scratch_v[p][1] = ti.cast(k_c, f32)
+        self.pc.scratch_v[p][2] = ti.cast(r, f32)
+        k_c = ti.cast(ti.cast(k_c, f32), f64)
+        r = ti.cast(ti.cast(r, f32), f64)
+        k_h = self.kin.hydrogen_ratio * k_c
+        nu_c = self.M_O2 / self.M_C * (r + 0.5) / (r + 1.0)      # kg O2 per kg C
+        nu_h = self.M_O2 / (4.0 * self.M_H)                      # kg O2 per kg H
+        self.ip.scatter_add(self._demand, I, m * (nu_c * k_c * ti.cast(self.carbon[p], f64)
+                                                  + nu_h * k_h * ti.cast(self.hydrogen[p], f64)), plain)
+
     @ti.kernel
-    def _oxygen_demand(self, n: ti.i32):
-        for p in range(n):
-            if self.pc.cell[p] >= 0:
-                I = self.ip.own_cell(self.pc.x[p])
-                m = self._mass(p)
-                k_c, k_h, r = self._rates(ti.cast(self.heat.T_parcel[p], f64))
-                nu_c = self.M_O2 / self.M_C * (r + 0.5) / (r + 1.0)      # kg O2 per kg C
-                nu_h = self.M_O2 / (4.0 * self.M_H)                      # kg O2 per kg H
-                self._demand[I] += m * (nu_c * k_c * ti.cast(self.carbon[p], f64)
-                                        + nu_h * k_h * ti.cast(self.hydrogen[p], f64))
+    def _oxygen_demand(self, n: ti.i32, colour: ti.i32):
+        """Per gas cell the O2 its parcels would take (kg / (s atm)); each parcel's rates
+        kept in the parcel store's scratch (``scratch_v``, components 1 and 2: the heat
+        exchange's conductance is done with component 0 by now) for ``_burn``."""
+        self.ip.scatter(n, self._demand_one, 0, 0.0, colour)
 
     @ti.kernel
     def _implicit_oxygen(self, dt: f64):
@@ -175,51 +196,55 @@ class CokeCombustion(Effect):
             self._p_o2[I] = p_o2
 
     @ti.kernel
-    def _burn(self, n: ti.i32, dt: f64):
-        for p in range(n):
-            if self.pc.cell[p] >= 0:
-                I = self.ip.own_cell(self.pc.x[p])
-                T = ti.cast(self.heat.T_parcel[p], f64)
-                m = self._mass(p)
-                xc = ti.cast(self.carbon[p], f64)
-                xh = ti.cast(self.hydrogen[p], f64)
-                k_c, k_h, r = self._rates(T)
-                p_o2 = self._p_o2[I]
-                d_c = m * xc * (1.0 - ti.exp(-k_c * p_o2 * dt))
-                d_h = m * xh * (1.0 - ti.exp(-k_h * p_o2 * dt))
-                if d_c + d_h > 0.0:
-                    # stored in f32: the burnt coke is what the stored fractions say, the
-                    # catalyst's coke-free mass m (1 - C - H) exact
-                    xc_new = ti.cast((m * xc - d_c) / (m - d_c - d_h), f32)
-                    xh_new = ti.cast((m * xh - d_h) / (m - d_c - d_h), f32)
-                    m_new = m * (1.0 - xc - xh) / (1.0 - ti.cast(xc_new, f64) - ti.cast(xh_new, f64))
-                    d_c = m * xc - m_new * ti.cast(xc_new, f64)
-                    d_h = m * xh - m_new * ti.cast(xh_new, f64)
-                    self.carbon[p] = xc_new
-                    self.hydrogen[p] = xh_new
-                    self.pc.rho[p] = self.pc.rho[p] * (m_new / m)
-                    n_c = d_c / self.M_C                                # mol C
-                    co2 = n_c * r / (r + 1.0)
-                    co = n_c / (r + 1.0)
-                    h2o = d_h / (2.0 * self.M_H)
-                    o2 = n_c * (r + 0.5) / (r + 1.0) + d_h / (4.0 * self.M_H)
-                    T_g = self.heat.temperature[I]
-                    h_products = (co * self.M_CO * self.thermo.species_enthalpy(self.i_co, T)
-                                  + co2 * self.M_CO2 * self.thermo.species_enthalpy(self.i_co2, T)
-                                  + h2o * self.M_H2O * self.thermo.species_enthalpy(self.i_h2o, T))
-                    h_o2 = o2 * self.M_O2 * self.thermo.species_enthalpy(self.i_o2, T_g)
-                    c_s = self.heat.parcel_heat_capacity(p)
-                    e_old = m * c_s * (T - T_REF_K)
-                    T_new = ti.cast(T_REF_K + (e_old + h_o2 - h_products) / (m_new * c_s), f32)
-                    self.heat.T_parcel[p] = T_new
-                    # the gas gains what the parcel's enthalpy (mass and temperature) lost
-                    d_e = m_new * c_s * (ti.cast(T_new, f64) - T_REF_K) - e_old
-                    self._src[0, I] += o2 * self.M_O2
-                    self._src[1, I] += co * self.M_CO
-                    self._src[2, I] += co2 * self.M_CO2
-                    self._src[3, I] += h2o * self.M_H2O
-                    self._src[4, I] += -d_e
-                    self._sums[0] += d_c + d_h
+    def _burn(self, n: ti.i32, dt: f64, colour: ti.i32):
+        self.ip.scatter(n, self._burn_one, 0, dt, colour)
+
+    @ti.func
+    def _burn_one(self, p, _slot, plain: ti.template(), dt):
+        I = self.ip.own_cell(self.pc.x[p])
+        T = ti.cast(self.heat.T_parcel[p], f64)
+        m = self._mass(p)
+        xc = ti.cast(self.carbon[p], f64)
+        xh = ti.cast(self.hydrogen[p], f64)
+        k_c = ti.cast(self.pc.scratch_v[p][1], f64)         # the demand's rates (``_demand_one``)
+        r = ti.cast(self.pc.scratch_v[p][2], f64)
+        k_h = self.kin.hydrogen_ratio * k_c
+        p_o2 = self._p_o2[I]
+        d_c = m * xc * (1.0 - ti.exp(-k_c * p_o2 * dt))
+        d_h = m * xh * (1.0 - ti.exp(-k_h * p_o2 * dt))
+        if d_c + d_h > 0.0:
+            # stored in f32: the burnt coke is what the stored fractions say, the
+            # catalyst's coke-free mass m (1 - C - H) exact
+            xc_new = ti.cast((m * xc - d_c) / (m - d_c - d_h), f32)
+            xh_new = ti.cast((m * xh - d_h) / (m - d_c - d_h), f32)
+            m_new = m * (1.0 - xc - xh) / (1.0 - ti.cast(xc_new, f64) - ti.cast(xh_new, f64))
+            d_c = m * xc - m_new * ti.cast(xc_new, f64)
+            d_h = m * xh - m_new * ti.cast(xh_new, f64)
+            self.carbon[p] = xc_new
+            self.hydrogen[p] = xh_new
+            self.pc.rho[p] = self.pc.rho[p] * (m_new / m)
+            n_c = d_c / self.M_C                                # mol C
+            co2 = n_c * r / (r + 1.0)
+            co = n_c / (r + 1.0)
+            h2o = d_h / (2.0 * self.M_H)
+            o2 = n_c * (r + 0.5) / (r + 1.0) + d_h / (4.0 * self.M_H)
+            T_g = self.heat.temperature[I]
+            h_products = (co * self.M_CO * self.thermo.species_enthalpy(self.i_co, T)
+                          + co2 * self.M_CO2 * self.thermo.species_enthalpy(self.i_co2, T)
+                          + h2o * self.M_H2O * self.thermo.species_enthalpy(self.i_h2o, T))
+            h_o2 = o2 * self.M_O2 * self.thermo.species_enthalpy(self.i_o2, T_g)
+            c_s = self.heat.parcel_heat_capacity(p)
+            e_old = m * c_s * (T - T_REF_K)
+            T_new = ti.cast(T_REF_K + (e_old + h_o2 - h_products) / (m_new * c_s), f32)
+            self.heat.T_parcel[p] = T_new
+            # the gas gains what the parcel's enthalpy (mass and temperature) lost
+            d_e = m_new * c_s * (ti.cast(T_new, f64) - T_REF_K) - e_old
+            self._add_src(0, I, o2 * self.M_O2, plain)
+            self._add_src(1, I, co * self.M_CO, plain)
+            self._add_src(2, I, co2 * self.M_CO2, plain)
+            self._add_src(3, I, h2o * self.M_H2O, plain)
+            self._add_src(4, I, -d_e, plain)
+            self._sums[0] += d_c + d_h
 
     @ti.kernel
     def _gas_update(self, dt: f64):

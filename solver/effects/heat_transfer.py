@@ -141,7 +141,7 @@ class HeatTransfer(Effect):
         self._clear_sums()
         if n:
             self._film_properties()
-            self._exchange_deposit(n, dt)
+            self.ip.scatter_passes(self._exchange_deposit, n, dt)
         self._gas_update(dt)
         if n:
             self._parcel_update(n, dt)
@@ -200,22 +200,25 @@ class HeatTransfer(Effect):
             self._film[I] = out
 
     @ti.kernel
-    def _exchange_deposit(self, n: ti.i32, dt: f64):
-        for p in range(n):
-            if self.pc.cell[p] >= 0:
-                I = self.ip.own_cell(self.pc.x[p])
-                film = ti.cast(self._film[I], f64)
-                d = ti.cast(self.pc.d[p], f64)
-                w = ti.cast(self.pc.w[p], f64)
-                slip = (self._gas_velocity(I) - ti.cast(self.pc.v[p], f64)).norm()
-                re = film[0] * slip * d
-                nu = 2.0 + film[1] * ti.sqrt(re)
-                ha = w * nu * film[2] * math.pi * d
-                mc = w * ti.cast(self.pc.rho[p], f64) * (math.pi / 6.0) * d ** 3 * self.parcel_heat_capacity(p)
-                kp = ha * mc / (mc + dt * ha)
-                self.pc.scratch_v[p][0] = ti.cast(ha, f32)
-                self._k_sum[I] += kp
-                self._kt_sum[I] += kp * ti.cast(self.T_parcel[p], f64)
+    def _exchange_deposit(self, n: ti.i32, dt: f64, colour: ti.i32):
+        self.ip.scatter(n, self._exchange_one, 0, dt, colour)
+
+    @ti.func
+    def _exchange_one(self, p, _slot, plain: ti.template(), dt):
+        I = self.ip.own_cell(self.pc.x[p])
+        film = ti.cast(self._film[I], f64)
+        d = ti.cast(self.pc.d[p], f64)
+        w = ti.cast(self.pc.w[p], f64)
+        slip = (self._gas_velocity(I) - ti.cast(self.pc.v[p], f64)).norm()
+        re = film[0] * slip * d
+        nu = 2.0 + film[1] * ti.sqrt(re)
+        ha = w * nu * film[2] * math.pi * d
+        mc = w * ti.cast(self.pc.rho[p], f64) * (math.pi / 6.0) * d ** 3 * self.parcel_heat_capacity(p)
+        kp = ha * mc / (mc + dt * ha)
+        self.pc.scratch_v[p][0] = ti.cast(ha, f32)
+        # plain adds where the scatter's pass owns the cell (``Interphase.scatter``)
+        self.ip.scatter_add(self._k_sum, I, kp, plain)
+        self.ip.scatter_add(self._kt_sum, I, kp * ti.cast(self.T_parcel[p], f64), plain)
 
     @ti.kernel
     def _gas_update(self, dt: f64):
