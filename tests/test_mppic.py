@@ -321,6 +321,31 @@ def test_packing_correction_conserves_solids_momentum():
     assert np.all(np.abs(change) < 1e-6 * moved.max())             # f32 velocities: round-off
 
 
+def test_free_parcels_keep_the_velocity_they_moved_with_through_the_correction():
+    """The end of the correction cuts a parcel's velocity to what it realised in the step
+    (``_keep_realised_velocity``, from where the parcel store kept its start: in fixed
+    point, 2^-29 of a cell): a dilute cloud that nothing stops, in a fully periodic box,
+    leaves the correction with exactly the velocities the push gave it, from 1e-7 to
+    0.1 m/s either way on each axis (a start kept to 2e-11 m, taken at its word, cut every
+    parcel slower than 2e-4 m/s)."""
+    m = _periodic_glass_box(0.08, 8, 0.002, 3000, MPPICParams(P_s_Pa=1e-30, damping=False, isotropy=False))
+    pc = m.parcels
+    n = pc.n
+    rng = np.random.default_rng(5)
+    v = (10.0 ** rng.uniform(-7, -1, (n, 3)) * rng.choice([-1.0, 1.0], (n, 3))).astype(np.float32)
+    full = pc.v.to_numpy()
+    full[:n] = v
+    pc.v.from_numpy(full)
+    dt = 1e-3
+    m.solids.push(dt)
+    v_push = pc.v.to_numpy()[:n].copy()
+    x_push = pc.x.to_numpy()[:n].copy()
+    assert np.abs(v_push).min() > 0.0
+    m.solids.correct(dt)
+    np.testing.assert_array_equal(pc.x.to_numpy()[:n], x_push)       # nothing moved them
+    np.testing.assert_array_equal(pc.v.to_numpy()[:n], v_push)
+
+
 def _trilinear_periodic_fraction(x, vol, h, shape):
     """Solids fraction at the cell centres of a fully periodic grid, each parcel's volume
     spread trilinearly over the eight centres around it (numpy, independent of the solver)."""

@@ -52,13 +52,12 @@ def test_sort_orders_parcels_by_cell_and_keeps_each_parcels_fields(fresh_taichi)
 
 def test_remembered_start_position_comes_back_within_a_billionth_of_a_cell(fresh_taichi):
     """MP-PIC keeps where each parcel's step began (``ParcelStore.remember_start``) as its
-    cell and its fixed-point offset in the cell, with a 3-bit mask: the position kept is
-    within 2^-29 of a cell of the f64 one on every axis (2^-28 in the last step below a
-    face, which it stays below: the same cell), at any offset and in a grid not at the origin; what
-    ``started_at`` gives back is exactly the position ``remember_start`` returned (the one
-    the push moves from), keeping it again changes nothing, and the bits come back as set
-    (``add_start_bits``, twice)."""
-    from solver.parcels.store import ParcelStore
+    cell and its fixed-point offset in the cell, with a 3-bit mask: the position read back
+    (``started_at``) is within 2^-29 of a cell of the f64 one on every axis (the bound the
+    end of the correction allows for, ``START_ERROR_CELLS``), at any offset within the cell,
+    just below a face included, and in a grid not at the origin; the bits come back as set,
+    with those added later (``add_start_bits``)."""
+    from solver.parcels.store import START_ERROR_CELLS, ParcelStore
     shape, h, origin = (7, 3, 11), (0.1, 0.05, 0.2), (-1.3, 2.0, 0.7)
     pc = ParcelStore(2000, shape, origin, h)
     rng = np.random.default_rng(7)
@@ -66,21 +65,17 @@ def test_remembered_start_position_comes_back_within_a_billionth_of_a_cell(fresh
     frac = rng.random((n, 3))
     frac[:6] = [[0, 0, 0], [1 - 1e-12, 0.5, 1 - 1e-12], [0.5, 0, 1 - 2 ** -30],
                 [1e-15, 1e-15, 1e-15], [0.999999, 0.000001, 0.5], [0.25, 0.75, 0.125]]
-    x = np.array(origin) + frac * np.array(shape) * np.array(h)
     frac[6:9] = (np.floor(frac[6:9] * np.array(shape)) + 1 - 1e-11) / np.array(shape)   # just below a face
-    x[6:9] = np.array(origin) + frac[6:9] * np.array(shape) * np.array(h)
+    x = np.array(origin) + frac * np.array(shape) * np.array(h)
     bits = rng.integers(0, 8, n).astype(np.int32)
     more = rng.integers(0, 8, n).astype(np.int32)
     pc.add(x, np.zeros((n, 3)), np.full(n, 1e-4), np.full(n, 2500.0), np.ones(n))
 
     @ti.kernel
-    def keep(xs: ti.types.ndarray(), kept: ti.types.ndarray(), b: ti.types.ndarray(), b2: ti.types.ndarray()):
+    def keep(xs: ti.types.ndarray(), b: ti.types.ndarray(), b2: ti.types.ndarray()):
         for p in range(n):
-            s = pc.remember_start(p, ti.Vector([xs[p, 0], xs[p, 1], xs[p, 2]], dt=ti.f64))
-            for a in ti.static(range(3)):
-                kept[p, a] = s[a]
+            pc.remember_start(p, ti.Vector([xs[p, 0], xs[p, 1], xs[p, 2]], dt=ti.f64), b[p])
         for p in range(n):
-            pc.add_start_bits(p, b[p])
             pc.add_start_bits(p, b2[p])
 
     @ti.kernel
@@ -91,20 +86,14 @@ def test_remembered_start_position_comes_back_within_a_billionth_of_a_cell(fresh
                 out[p, a] = s[a]
             b[p] = pc.start_bits(p)
 
-    kept, out, got = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n, np.int32)
-    keep(x, kept, bits, more)
+    keep(x, bits, more)
+    out = np.zeros((n, 3))
+    got = np.zeros(n, np.int32)
     back(out, got)
-    np.testing.assert_array_equal(out, kept)
-    err = np.abs(kept - x) / np.array(h)
-    below_face = frac * np.array(shape) % 1 > 1 - 2.0 ** -29
-    assert err[~below_face].max() <= 2.0 ** -29 * 1.01, err[~below_face].max()
-    assert err.max() <= 2.0 ** -28 * 1.01, err.max()
-    cell_of = lambda y: np.floor((y - np.array(origin)) / np.array(h))
-    np.testing.assert_array_equal(cell_of(kept), cell_of(x))
+    err = np.abs(out - x) / np.array(h)
+    assert START_ERROR_CELLS <= 2.0 ** -29 * 1.03
+    assert err.max() <= START_ERROR_CELLS, err.max()
     np.testing.assert_array_equal(got, bits | more)
-    again = np.zeros((n, 3))
-    keep(kept, again, bits, more)
-    np.testing.assert_array_equal(again, kept)
 
 
 def test_compaction_drops_removed_parcels_and_moves_only_the_last_live_ones(fresh_taichi):

@@ -31,6 +31,9 @@ f32, f64 = ti.f32, ti.f64
 #: fixed point, 2^28 steps a cell (0.4 nm in a 10 cm cell; f32 would resolve 6 nm at the
 #: cell's far side), offsets within 8 cells of the cell representable
 START_STEPS_PER_CELL = 2 ** 28
+#: the most a kept start position is off on an axis, in cells (half a step, and the f64
+#: arithmetic's rounding)
+START_ERROR_CELLS = 0.51 / START_STEPS_PER_CELL
 #: cells a grid may have so that a cell index and 3 bits share one i32 (``remember_start``)
 MAX_CELLS = 2 ** 28
 
@@ -207,31 +210,23 @@ class ParcelStore:
         return (i[0] * self.grid_shape[1] + i[1]) * self.grid_shape[2] + i[2]
 
     @ti.func
-    def remember_start(self, p, x):
-        """Keep x (f64 x3) as where parcel p's step begins, with a clear 3-bit mask
+    def remember_start(self, p, x, bits):
+        """Keep x (f64 x3) as where parcel p's step began, with a mask of 3 bits
         (``start_bits``): its cell in ``scratch_i`` (beside the bits), its offset from the
-        cell's lower corner in fixed point in the i32 x3 buffer (``START_STEPS_PER_CELL``).
-        Returns the position kept (x to 2^-29 of a cell, 2^-28 in the last step below the
-        cell's upper face, which it stays below), which the
-        caller makes the parcel's: what ``started_at`` gives back is then exactly where the
-        step began, and a parcel that moved with its velocity is found to have (a rounded
-        start made a free parcel's displacement differ from v dt by 2e-11 m at 1 cm cells,
-        and the cut to the realised velocity then cut every slow parcel a little)."""
+        cell's lower corner in fixed point in the i32 x3 buffer (``START_STEPS_PER_CELL``),
+        so that ``started_at`` gives it back within ``START_ERROR_CELLS`` of a cell."""
         i = ti.Vector([0, 0, 0])
         for b in ti.static(range(3)):
             i[b] = ti.min(ti.max(ti.cast(ti.floor((x[b] - self.origin[b]) / self.h[b]), ti.i32), 0),
                           self.grid_shape[b] - 1)
-            off = (x[b] - self.origin[b] - ti.cast(i[b], f64) * self.h[b]) * (START_STEPS_PER_CELL / self.h[b])
-            q = ti.floor(off + 0.5)
-            if off >= 0.0 and off < START_STEPS_PER_CELL:
-                q = ti.min(q, START_STEPS_PER_CELL - 1.0)       # not onto the next cell's face
-            self._tmp_i32[p][b] = ti.cast(ti.min(ti.max(q, -2147483647.0), 2147483647.0), ti.i32)
-        self._perm[p] = ((i[0] * self.grid_shape[1] + i[1]) * self.grid_shape[2] + i[2]) << 3
-        return self.started_at(p)
+            q = (x[b] - self.origin[b] - ti.cast(i[b], f64) * self.h[b]) * (START_STEPS_PER_CELL / self.h[b])
+            self._tmp_i32[p][b] = ti.cast(ti.min(ti.max(ti.floor(q + 0.5), -2147483647.0), 2147483647.0), ti.i32)
+        self._perm[p] = (((i[0] * self.grid_shape[1] + i[1]) * self.grid_shape[2] + i[2]) << 3) | (bits & 7)
 
     @ti.func
     def started_at(self, p):
-        """The position ``remember_start`` kept (and returned) for parcel p (f64 x3)."""
+        """The position ``remember_start`` kept for parcel p (f64 x3, within
+        ``START_ERROR_CELLS`` of a cell on each axis)."""
         c = self._perm[p] >> 3
         nyz = self.grid_shape[1] * self.grid_shape[2]
         i = ti.Vector([c // nyz, (c // self.grid_shape[2]) % self.grid_shape[1], c % self.grid_shape[2]])

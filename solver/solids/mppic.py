@@ -240,10 +240,7 @@ class MPPIC(PackingCorrection):
         hmin = ti.static(g.travel_h)
         for p in range(n):
             if pc.cell[p] >= 0:
-                # the step starts where the end of the correction will find it
-                # (_keep_realised_velocity: the parcel store keeps it in fixed point, to which
-                # the position is snapped, by 2^-29 of a cell at most)
-                x = pc.remember_start(p, pc.x[p])
+                x = pc.x[p]
                 v = pc.v[p]
                 d = pc.d[p]
                 rp = ti.cast(pc.rho[p], f32)     # f64 in reactive scenes (coke), f32 arithmetic here
@@ -313,8 +310,10 @@ class MPPIC(PackingCorrection):
                 # the stops may cancel the push's whole acceleration; what is left of it
                 # goes on to the correction (scratch_v)
                 pc.acc[p], pc.scratch_v[p] = self._predicted_acc(acc, acc + acc_drag, (vw - vt) / dtf)
-                # for the end of the correction: the axes a wall reflected the parcel on
-                pc.add_start_bits(p, self._reflected_bits(0, vt, vw))
+                # for the end of the correction (_keep_realised_velocity): where the step began
+                # (in fixed point, off this loop's critical path: the move does not wait on
+                # it), and the axes a wall reflected the parcel on
+                pc.remember_start(p, x, self._reflected_bits(0, vt, vw))
                 if left == 0 and (vw - vt).norm() > 0.0:
                     m_p = self._mass(p)
                     self.wall_impulse[0] += m_p * ti.cast(vw - vt, f64)

@@ -10,6 +10,7 @@ the packing solve, the reaction and the push's helpers (``_mass``, ``_move_with_
 import taichi as ti
 
 from ..phase_timer import phase
+from ..parcels.store import START_ERROR_CELLS
 
 f32, f64 = ti.f32, ti.f64
 
@@ -170,10 +171,14 @@ class PackingCorrection:
                 moved[a] -= L * ti.round(moved[a] / L)
             if (bits >> a) & 1 == 0:
                 r = ti.cast(moved[a] * inv_dt, f32)
-                if r * v[a] <= zero:
+                # the start is kept to START_ERROR_CELLS of a cell: judged by the displacement
+                # the most in the velocity's favour that it allows, a parcel that moved with
+                # its velocity keeps it (judged by r alone, every slow parcel was cut a little)
+                rg = r + ti.math.sign(v[a]) * ti.cast(ti.static(START_ERROR_CELLS * g.h[a]) * inv_dt, f32)
+                if rg * v[a] <= zero:
                     vn[a] = zero
-                elif ti.abs(v[a]) > 1.0001 * ti.abs(r):
-                    vn[a] = r
+                elif ti.abs(v[a]) > 1.0001 * ti.abs(rg):
+                    vn[a] = r if r * v[a] > zero else zero
             elif v[a] != zero:
                 # reflected: it was moving the other way
                 if v[a] > zero:
