@@ -55,8 +55,9 @@ def test_remembered_start_position_comes_back_within_a_billionth_of_a_cell(fresh
     cell and its fixed-point offset in the cell, with a 3-bit mask: the position read back
     (``started_at``) is within 2^-29 of a cell of the f64 one on every axis (the bound the
     end of the correction allows for, ``START_ERROR_CELLS``), at any offset within the cell,
-    just below a face included, and in a grid not at the origin; the bits come back as set,
-    with those added later (``add_start_bits``)."""
+    just below a face included, and in a grid not at the origin, read with the kernels'
+    shortcut for a parcel still in its cell (``started_at_from``) or not; the bits come back
+    as set, with those added later (``add_start_bits``)."""
     from solver.parcels.store import START_ERROR_CELLS, ParcelStore
     shape, h, origin = (7, 3, 11), (0.1, 0.05, 0.2), (-1.3, 2.0, 0.7)
     pc = ParcelStore(2000, shape, origin, h)
@@ -79,17 +80,25 @@ def test_remembered_start_position_comes_back_within_a_billionth_of_a_cell(fresh
             pc.add_start_bits(p, b2[p])
 
     @ti.kernel
-    def back(out: ti.types.ndarray(), b: ti.types.ndarray()):
+    def back(out: ti.types.ndarray(), b: ti.types.ndarray(), here: ti.types.ndarray(), off: ti.types.ndarray()):
         for p in range(n):
             s = pc.started_at(p)
+            own = pc.cell_index(s)
+            s_here = pc.started_at_from(p, own)                         # the kernels' shortcut
+            other = ti.Vector([(own[0] + 1) % 7, own[1], (own[2] + 3) % 11])
+            s_off = pc.started_at_from(p, other)                        # another cell: decoded
             for a in ti.static(range(3)):
                 out[p, a] = s[a]
+                here[p, a] = s_here[a]
+                off[p, a] = s_off[a]
             b[p] = pc.start_bits(p)
 
     keep(x, bits, more)
-    out = np.zeros((n, 3))
+    out, here, off = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
     got = np.zeros(n, np.int32)
-    back(out, got)
+    back(out, got, here, off)
+    np.testing.assert_array_equal(here, out)
+    np.testing.assert_array_equal(off, out)
     err = np.abs(out - x) / np.array(h)
     assert START_ERROR_CELLS <= 2.0 ** -29 * 1.03
     assert err.max() <= START_ERROR_CELLS, err.max()

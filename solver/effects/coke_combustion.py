@@ -160,8 +160,7 @@ class CokeCombustion(Effect):
         k_c, _, r = self._rates(ti.cast(self.heat.T_parcel[p], f64))
         # kept for the burn (the parcel's temperature is the same there): one evaluation of
         # the rates' exponentials a step, and the O2 demand made of exactly the burn's rates
-        self.pc.scratch_v[p][1] = ti.cast(k_c, f32)
-        self.pc.scratch_v[p][2] = ti.cast(r, f32)
+        self.pc.scratch_v[p] = ti.Vector([0.0, k_c, r], dt=f32)      # a whole vector: see ParcelStore.remember_start_in
         k_c = ti.cast(ti.cast(k_c, f32), f64)
         r = ti.cast(ti.cast(r, f32), f64)
         k_h = self.kin.hydrogen_ratio * k_c
@@ -173,8 +172,8 @@ class CokeCombustion(Effect):
     @ti.kernel
     def _oxygen_demand(self, n: ti.i32, colour: ti.i32):
         """Per gas cell the O2 its parcels would take (kg / (s atm)); each parcel's rates
-        kept in the parcel store's scratch (``scratch_v``, components 1 and 2: the heat
-        exchange's conductance is done with component 0 by now) for ``_burn``."""
+        kept in the parcel store's scratch (``scratch_v``, components 1 and 2; the heat
+        exchange's conductance in component 0 is used up by now) for ``_burn``."""
         self.ip.scatter(n, self._demand_one, 0, 0.0, colour)
 
     @ti.kernel

@@ -215,7 +215,7 @@ class HeatTransfer(Effect):
         ha = w * nu * film[2] * math.pi * d
         mc = w * ti.cast(self.pc.rho[p], f64) * (math.pi / 6.0) * d ** 3 * self.parcel_heat_capacity(p)
         kp = ha * mc / (mc + dt * ha)
-        self.pc.scratch_v[p][0] = ti.cast(ha, f32)
+        self.pc.scratch_v[p] = ti.Vector([ha, 0.0, 0.0], dt=f32)     # a whole vector: see ParcelStore.remember_start_in
         # plain adds where the scatter's pass owns the cell (``Interphase.scatter``)
         self.ip.scatter_add(self._k_sum, I, kp, plain)
         self.ip.scatter_add(self._kt_sum, I, kp * ti.cast(self.T_parcel[p], f64), plain)

@@ -201,12 +201,18 @@ class ParcelStore:
 
     # ------------------------------------------------------------------ kernels
     @ti.func
-    def cell_of(self, x):
-        """Linear index of the cell holding x (clamped to the grid)."""
+    def cell_index(self, x):
+        """The index vector of the cell holding x (clamped to the grid)."""
         i = ti.Vector([0, 0, 0])
         for b in ti.static(range(3)):
             i[b] = ti.min(ti.max(ti.cast(ti.floor((x[b] - self.origin[b]) / self.h[b]), ti.i32), 0),
                           self.grid_shape[b] - 1)
+        return i
+
+    @ti.func
+    def cell_of(self, x):
+        """Linear index of the cell holding x (clamped to the grid)."""
+        i = self.cell_index(x)
         return (i[0] * self.grid_shape[1] + i[1]) * self.grid_shape[2] + i[2]
 
     @ti.func
@@ -215,12 +221,20 @@ class ParcelStore:
         (``start_bits``): its cell in ``scratch_i`` (beside the bits), its offset from the
         cell's lower corner in fixed point in the i32 x3 buffer (``START_STEPS_PER_CELL``),
         so that ``started_at`` gives it back within ``START_ERROR_CELLS`` of a cell."""
-        i = ti.Vector([0, 0, 0])
+        self.remember_start_in(p, x, self.cell_index(x), bits)
+
+    @ti.func
+    def remember_start_in(self, p, x, i, bits):
+        """``remember_start`` for x in cell i (its index vector, clamped to the grid: a
+        kernel that has it saves finding it again)."""
+        qs = ti.Vector([0, 0, 0])
         for b in ti.static(range(3)):
-            i[b] = ti.min(ti.max(ti.cast(ti.floor((x[b] - self.origin[b]) / self.h[b]), ti.i32), 0),
-                          self.grid_shape[b] - 1)
             q = (x[b] - self.origin[b] - ti.cast(i[b], f64) * self.h[b]) * (START_STEPS_PER_CELL / self.h[b])
-            self._tmp_i32[p][b] = ti.cast(ti.min(ti.max(ti.floor(q + 0.5), -2147483647.0), 2147483647.0), ti.i32)
+            qs[b] = ti.cast(ti.min(ti.max(ti.floor(q + 0.5), -2147483647.0), 2147483647.0), ti.i32)
+        # whole vectors, in these buffers as elsewhere: Taichi stores one component of a
+        # vector field's element slowly on more than one thread (this push: 45 against 28 ms
+        # at 1e6 parcels on 2 threads)
+        self._tmp_i32[p] = qs
         self._perm[p] = (((i[0] * self.grid_shape[1] + i[1]) * self.grid_shape[2] + i[2]) << 3) | (bits & 7)
 
     @ti.func
@@ -230,9 +244,27 @@ class ParcelStore:
         c = self._perm[p] >> 3
         nyz = self.grid_shape[1] * self.grid_shape[2]
         i = ti.Vector([c // nyz, (c // self.grid_shape[2]) % self.grid_shape[1], c % self.grid_shape[2]])
+        qs = self._tmp_i32[p]
         x = ti.Vector([0.0, 0.0, 0.0], dt=f64)
         for b in ti.static(range(3)):
-            x[b] = self.origin[b] + (ti.cast(i[b], f64) + ti.cast(self._tmp_i32[p][b], f64)
+            x[b] = self.origin[b] + (ti.cast(i[b], f64) + ti.cast(qs[b], f64)
+                                     * (1.0 / START_STEPS_PER_CELL)) * self.h[b]
+        return x
+
+    @ti.func
+    def started_at_from(self, p, i_now):
+        """``started_at`` for a parcel now in cell ``i_now`` (its index vector, clamped to
+        the grid), which a kernel has at hand: most parcels start a step in the cell they
+        end it in, and then the cell is not decoded from its linear index."""
+        c = self._perm[p] >> 3
+        i = i_now
+        if c != (i_now[0] * self.grid_shape[1] + i_now[1]) * self.grid_shape[2] + i_now[2]:
+            nyz = self.grid_shape[1] * self.grid_shape[2]
+            i = ti.Vector([c // nyz, (c // self.grid_shape[2]) % self.grid_shape[1], c % self.grid_shape[2]])
+        qs = self._tmp_i32[p]
+        x = ti.Vector([0.0, 0.0, 0.0], dt=f64)
+        for b in ti.static(range(3)):
+            x[b] = self.origin[b] + (ti.cast(i[b], f64) + ti.cast(qs[b], f64)
                                      * (1.0 / START_STEPS_PER_CELL)) * self.h[b]
         return x
 
@@ -249,15 +281,16 @@ class ParcelStore:
     @ti.func
     def keep_shift(self, p, dsp):
         """Keep an f32 x3 displacement for parcel p (in the i32 x3 buffer, as its bits)."""
-        for b in ti.static(range(3)):
-            self._tmp_i32[p][b] = ti.bit_cast(ti.cast(dsp[b], f32), ti.i32)
+        self._tmp_i32[p] = ti.Vector([ti.bit_cast(ti.cast(dsp[0], f32), ti.i32), ti.bit_cast(ti.cast(dsp[1], f32), ti.i32),
+                                      ti.bit_cast(ti.cast(dsp[2], f32), ti.i32)])
 
     @ti.func
     def kept_shift(self, p):
         """The displacement ``keep_shift`` kept (f64 x3 of its f32 values)."""
+        bits = self._tmp_i32[p]
         s = ti.Vector([0.0, 0.0, 0.0], dt=f64)
         for b in ti.static(range(3)):
-            s[b] = ti.cast(ti.bit_cast(self._tmp_i32[p][b], f32), f64)
+            s[b] = ti.cast(ti.bit_cast(bits[b], f32), f64)
         return s
 
     @ti.kernel
@@ -308,7 +341,7 @@ class ParcelStore:
     def _gather_f32(self, src: ti.template(), m: ti.i32):
         """The same for an f32 scalar, through the first component of the f32 x3 buffer."""
         for k in range(m):
-            self._tmp_v32[k][0] = src[self._perm[k]]
+            self._tmp_v32[k] = ti.Vector([src[self._perm[k]], 0.0, 0.0], dt=f32)
         for k in range(m):
             src[k] = self._tmp_v32[k][0]
 
@@ -316,13 +349,13 @@ class ParcelStore:
     def _put_f64(self, k, value):
         """An f64's bit pattern into two i32 of slot k of the i32 x3 buffer."""
         u = ti.bit_cast(ti.cast(value, f64), ti.i64)
-        self._tmp_i32[k][0] = ti.cast(u >> 32, ti.i32)
-        self._tmp_i32[k][1] = ti.cast(u, ti.i32)          # the low 32 bits
+        self._tmp_i32[k] = ti.Vector([ti.cast(u >> 32, ti.i32), ti.cast(u, ti.i32), 0])   # high, low 32 bits
 
     @ti.func
     def _get_f64(self, k):
-        low = ti.cast(self._tmp_i32[k][1], ti.i64) & ((ti.cast(1, ti.i64) << 32) - 1)
-        return ti.bit_cast((ti.cast(self._tmp_i32[k][0], ti.i64) << 32) | low, f64)
+        hl = self._tmp_i32[k]
+        low = ti.cast(hl[1], ti.i64) & ((ti.cast(1, ti.i64) << 32) - 1)
+        return ti.bit_cast((ti.cast(hl[0], ti.i64) << 32) | low, f64)
 
     @ti.kernel
     def _gather_f64(self, src: ti.template(), m: ti.i32):
@@ -338,7 +371,9 @@ class ParcelStore:
         for k in range(m):
             self._put_f64(k, self.x[self._perm[k]][a])
         for k in range(m):
-            self.x[k][a] = self._get_f64(k)
+            xk = self.x[k]
+            xk[a] = self._get_f64(k)
+            self.x[k] = xk
 
     @ti.kernel
     def _plan_compaction(self, n: ti.i32) -> ti.i32:
@@ -359,8 +394,7 @@ class ParcelStore:
                 if self.cell[p] < 0:
                     while self.cell[j] < 0:
                         j += 1
-                    self._tmp_i32[k][0] = j
-                    self._tmp_i32[k][1] = p
+                    self._tmp_i32[k] = ti.Vector([j, p, 0])
                     k += 1
                     j += 1
         return k

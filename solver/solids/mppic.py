@@ -313,7 +313,7 @@ class MPPIC(PackingCorrection):
                 # for the end of the correction (_keep_realised_velocity): where the step began
                 # (in fixed point, off this loop's critical path: the move does not wait on
                 # it), and the axes a wall reflected the parcel on
-                pc.remember_start(p, x, self._reflected_bits(0, vt, vw))
+                pc.remember_start_in(p, x, own, self._reflected_bits(0, vt, vw))
                 if left == 0 and (vw - vt).norm() > 0.0:
                     m_p = self._mass(p)
                     self.wall_impulse[0] += m_p * ti.cast(vw - vt, f64)

@@ -163,7 +163,7 @@ class PackingCorrection:
         m_p = self._mass(p)
         v = pc.v[p]
         vn = v
-        moved = pc.x[p] - pc.started_at(p)
+        moved = pc.x[p] - pc.started_at_from(p, own)
         bits = pc.start_bits(p)
         for a in ti.static(range(3)):
             if ti.static(g.periodic[a]):
