@@ -241,26 +241,28 @@ class ParcelStore:
     def started_at(self, p):
         """The position ``remember_start`` kept for parcel p (f64 x3, within
         ``START_ERROR_CELLS`` of a cell on each axis)."""
-        c = self._perm[p] >> 3
-        nyz = self.grid_shape[1] * self.grid_shape[2]
-        i = ti.Vector([c // nyz, (c // self.grid_shape[2]) % self.grid_shape[1], c % self.grid_shape[2]])
-        qs = self._tmp_i32[p]
-        x = ti.Vector([0.0, 0.0, 0.0], dt=f64)
-        for b in ti.static(range(3)):
-            x[b] = self.origin[b] + (ti.cast(i[b], f64) + ti.cast(qs[b], f64)
-                                     * (1.0 / START_STEPS_PER_CELL)) * self.h[b]
-        return x
+        return self._start_in(p, self._start_cell(p))
 
     @ti.func
     def started_at_from(self, p, i_now):
         """``started_at`` for a parcel now in cell ``i_now`` (its index vector, clamped to
         the grid), which a kernel has at hand: most parcels start a step in the cell they
         end it in, and then the cell is not decoded from its linear index."""
-        c = self._perm[p] >> 3
         i = i_now
-        if c != (i_now[0] * self.grid_shape[1] + i_now[1]) * self.grid_shape[2] + i_now[2]:
-            nyz = self.grid_shape[1] * self.grid_shape[2]
-            i = ti.Vector([c // nyz, (c // self.grid_shape[2]) % self.grid_shape[1], c % self.grid_shape[2]])
+        if self._perm[p] >> 3 != (i_now[0] * self.grid_shape[1] + i_now[1]) * self.grid_shape[2] + i_now[2]:
+            i = self._start_cell(p)
+        return self._start_in(p, i)
+
+    @ti.func
+    def _start_cell(self, p):
+        """The index vector of the cell ``remember_start`` kept for parcel p."""
+        c = self._perm[p] >> 3
+        nyz = self.grid_shape[1] * self.grid_shape[2]
+        return ti.Vector([c // nyz, (c // self.grid_shape[2]) % self.grid_shape[1], c % self.grid_shape[2]])
+
+    @ti.func
+    def _start_in(self, p, i):
+        """The kept start of parcel p, whose cell is i."""
         qs = self._tmp_i32[p]
         x = ti.Vector([0.0, 0.0, 0.0], dt=f64)
         for b in ti.static(range(3)):
@@ -275,8 +277,9 @@ class ParcelStore:
 
     @ti.func
     def add_start_bits(self, p, bits):
-        """Sets ``bits`` (3 bits) in the mask kept with the start position."""
-        self._perm[p] |= bits & 7
+        """Sets ``bits`` (3 bits) in the mask kept with the start position (a plain load and
+        store: each parcel's own slot, where ``|=`` in a parallel loop is an atomic or)."""
+        self._perm[p] = self._perm[p] | (bits & 7)
 
     @ti.func
     def keep_shift(self, p, dsp):
