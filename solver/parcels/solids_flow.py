@@ -209,7 +209,8 @@ class SolidsFlow:
     def _masses(self, idx: np.ndarray) -> np.ndarray:
         """Masses (f64) of the parcels ``idx``, as the parcel store's own mass sums take them
         (``ParcelStore.total_mass``); only the candidates of a port: reading every parcel's
-        diameter, density and weight to the host took 5 % of the FCC regenerator's step."""
+        diameter, density and weight to the host made most of the solids flow's 2.5 % of the
+        FCC regenerator's step (1.0 % since)."""
         idx = np.ascontiguousarray(idx, np.int32)
         out = np.empty(max(len(idx), 1), np.float64)
         if len(idx):
