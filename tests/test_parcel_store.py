@@ -3,6 +3,47 @@ import numpy as np
 import taichi as ti
 
 
+def _random_store(capacity, n, seed, **scalars):
+    """A store of n random parcels in a 4 x 3 x 5 grid of 0.1 m cells with an f64 density,
+    an f64 ``id`` (the parcel's index), an f32 ``temperature`` and the f64 ``scalars`` given;
+    returns the store and the values each parcel was given."""
+    from solver.parcels.store import ParcelStore
+    shape, h = (4, 3, 5), (0.1, 0.1, 0.1)
+    pc = ParcelStore(capacity, shape, (0.0, 0.0, 0.0), h, density_f64=True)
+    pc.register_scalar("id", -1.0, ti.f64)
+    pc.register_scalar("temperature", 300.0)
+    for name in scalars:
+        pc.register_scalar(name, 0.0, ti.f64)
+    rng = np.random.default_rng(seed)
+    given = {"x": rng.random((n, 3)) * np.array(shape) * np.array(h),
+             "v": rng.standard_normal((n, 3)).astype(np.float32),
+             "d": rng.uniform(5e-5, 5e-4, n).astype(np.float32),
+             "rho": 1500.0 + rng.random(n) * 1e-3,           # differs below f32's resolution
+             "w": rng.uniform(1.0, 1e3, n).astype(np.float32),
+             "temperature": rng.uniform(300.0, 1000.0, n).astype(np.float32)}
+    given.update(scalars)
+    pc.add(given["x"], given["v"], given["d"], given["rho"], given["w"],
+           {"id": np.arange(n, dtype=float), "temperature": given["temperature"], **scalars})
+    return pc, given, rng, shape, h
+
+
+def _remove(pc, removed):
+    cell = pc.cell.to_numpy()
+    cell[removed] = -1
+    pc.cell.from_numpy(cell)
+
+
+def _assert_each_parcel_keeps_its_fields(pc, given, ids):
+    """The first ``len(ids)`` slots hold the parcels ``ids`` with every field bit for bit."""
+    k = len(ids)
+    for name in ("x", "v", "d", "w", "rho"):
+        np.testing.assert_array_equal(getattr(pc, name).to_numpy()[:k], given[name][ids])
+    for name in given.keys() - {"x", "v", "d", "w", "rho"}:
+        got, want = pc.scalars[name].to_numpy()[:k], np.asarray(given[name])[ids]
+        np.testing.assert_array_equal(got.view(np.int32 if got.dtype == np.float32 else np.int64),
+                                      want.view(np.int32 if want.dtype == np.float32 else np.int64))
+
+
 def test_sort_orders_parcels_by_cell_and_keeps_each_parcels_fields(fresh_taichi):
     """After a sort the parcels lie in cell order, removed ones are gone, and every parcel
     still carries its own position, velocity, diameter, weight, f64 density and f32 and f64
@@ -10,44 +51,23 @@ def test_sort_orders_parcels_by_cell_and_keeps_each_parcels_fields(fresh_taichi)
     an f32 one): each parcel is found again by an id in one of its scalars, and each field
     comes back bit for bit, an f64 scalar of subnormal, huge, negative and signed-zero
     values included."""
-    from solver.parcels.store import ParcelStore
-    shape, h = (4, 3, 5), (0.1, 0.1, 0.1)
-    pc = ParcelStore(300, shape, (0.0, 0.0, 0.0), h, density_f64=True)
-    ident = pc.register_scalar("id", -1.0, ti.f64)
-    pc.register_scalar("temperature", 300.0)
-    pc.register_scalar("extreme", 0.0, ti.f64)
-    rng = np.random.default_rng(4)
+    rng0 = np.random.default_rng(4)
+    extreme = rng0.choice([5e-324, -2.2e-308, 1.7e308, -0.0, 0.0, -1.0 / 3.0, np.pi * 1e-200], 250)
+    pc, given, rng, shape, h = _random_store(300, 250, 4, extreme=extreme)
     n = 250
-    x = rng.random((n, 3)) * np.array(shape) * np.array(h)
-    v = rng.standard_normal((n, 3)).astype(np.float32)
-    d = rng.uniform(5e-5, 5e-4, n).astype(np.float32)
-    rho = 1500.0 + rng.random(n) * 1e-3          # differs below f32's resolution
-    w = rng.uniform(1.0, 1e3, n).astype(np.float32)
-    temp = rng.uniform(300.0, 1000.0, n).astype(np.float32)
-    extreme = rng.choice([5e-324, -2.2e-308, 1.7e308, -0.0, 0.0, -1.0 / 3.0, np.pi * 1e-200], n)
-    pc.add(x, v, d, rho, w, {"id": np.arange(n, dtype=float), "temperature": temp, "extreme": extreme})
-    cell = pc.cell.to_numpy()
     removed = rng.choice(n, 30, replace=False)
-    cell[removed] = -1
-    pc.cell.from_numpy(cell)
+    _remove(pc, removed)
     pc.compact_and_sort()
 
     assert pc.n == n - 30
     k = pc.n
-    ids = ident.to_numpy()[:k].astype(int)
+    ids = pc.scalars["id"].to_numpy()[:k].astype(int)
     assert sorted(ids) == sorted(set(range(n)) - set(removed.tolist()))
     cells = pc.cell.to_numpy()[:k]
-    idx = np.floor(x[ids] / np.array(h)).astype(int)
+    idx = np.floor(given["x"][ids] / np.array(h)).astype(int)
     assert np.array_equal(cells, np.ravel_multi_index(idx.T, shape))
     assert np.all(np.diff(cells) >= 0)
-    np.testing.assert_array_equal(pc.x.to_numpy()[:k], x[ids])
-    np.testing.assert_array_equal(pc.v.to_numpy()[:k], v[ids])
-    np.testing.assert_array_equal(pc.d.to_numpy()[:k], d[ids])
-    np.testing.assert_array_equal(pc.w.to_numpy()[:k], w[ids])
-    np.testing.assert_array_equal(pc.rho.to_numpy()[:k], rho[ids])
-    np.testing.assert_array_equal(pc.scalars["temperature"].to_numpy()[:k], temp[ids])
-    np.testing.assert_array_equal(pc.scalars["extreme"].to_numpy()[:k].view(np.int64),
-                                  extreme[ids].view(np.int64))
+    _assert_each_parcel_keeps_its_fields(pc, given, ids)
 
 
 def test_remembered_start_position_comes_back_within_a_billionth_of_a_cell(fresh_taichi):
@@ -110,37 +130,18 @@ def test_compaction_drops_removed_parcels_and_moves_only_the_last_live_ones(fres
     every live one keeps all its fields, and only live parcels from beyond the new count
     moved, each into a removed parcel's slot: the others keep their slots (and so their
     order by cell)."""
-    from solver.parcels.store import ParcelStore
-    shape, h = (4, 3, 5), (0.1, 0.1, 0.1)
-    pc = ParcelStore(400, shape, (0.0, 0.0, 0.0), h, density_f64=True)
-    ident = pc.register_scalar("id", -1.0, ti.f64)
-    pc.register_scalar("temperature", 300.0)
-    rng = np.random.default_rng(11)
+    pc, given, rng, _, _ = _random_store(400, 333, 11)
     n = 333
-    x = rng.random((n, 3)) * np.array(shape) * np.array(h)
-    v = rng.standard_normal((n, 3)).astype(np.float32)
-    d = rng.uniform(5e-5, 5e-4, n).astype(np.float32)
-    rho = 1500.0 + rng.random(n) * 1e-3
-    w = rng.uniform(1.0, 1e3, n).astype(np.float32)
-    temp = rng.uniform(300.0, 1000.0, n).astype(np.float32)
-    pc.add(x, v, d, rho, w, {"id": np.arange(n, dtype=float), "temperature": temp})
-    cell = pc.cell.to_numpy()
     removed = np.concatenate([rng.choice(n - 10, 40, replace=False), [n - 1, n - 3]])
-    cell[removed] = -1
-    pc.cell.from_numpy(cell)
+    _remove(pc, removed)
     pc.compact()
 
     live = n - len(removed)
     assert pc.n == live
-    ids = ident.to_numpy()[:live].astype(int)
+    ids = pc.scalars["id"].to_numpy()[:live].astype(int)
     assert sorted(ids) == sorted(set(range(n)) - set(removed.tolist()))
     kept = np.setdiff1d(np.arange(live), removed)
     np.testing.assert_array_equal(ids[kept], kept)              # slots not removed: not moved
     assert np.all(ids[np.intersect1d(removed, np.arange(live))] >= live)
-    np.testing.assert_array_equal(pc.x.to_numpy()[:live], x[ids])
-    np.testing.assert_array_equal(pc.v.to_numpy()[:live], v[ids])
-    np.testing.assert_array_equal(pc.d.to_numpy()[:live], d[ids])
-    np.testing.assert_array_equal(pc.w.to_numpy()[:live], w[ids])
-    np.testing.assert_array_equal(pc.rho.to_numpy()[:live], rho[ids])
-    np.testing.assert_array_equal(pc.scalars["temperature"].to_numpy()[:live], temp[ids])
+    _assert_each_parcel_keeps_its_fields(pc, given, ids)
     assert np.all(pc.cell.to_numpy()[:live] >= 0)
