@@ -318,6 +318,27 @@ class Interphase:
         loop: on one thread where ``serial_scatter`` (plain adds), in parallel with atomic
         adds otherwise (a GPU, many CPU threads). A ``+=`` in the body to anything else than
         the block's cells (a global sum) stays atomic."""
+        self.scatter_where(n, 0, body, margin, arg, colour)
+
+    @ti.func
+    def _chosen(self, p, gate: ti.template()):
+        """Whether parcel p is live and, with a ``gate`` (a u8 field over the grid's cells,
+        by the linear index of ``ParcelStore.cell_of``), in a cell the gate opens."""
+        c = self.pc.cell[p]
+        ok = 0
+        if c >= 0:
+            ok = 1
+            if ti.static(not isinstance(gate, int)):
+                if gate[c] == 0:
+                    ok = 0
+        return ok
+
+    @ti.func
+    def scatter_where(self, n, gate: ti.template(), body: ti.template(), margin: ti.template(), arg, colour):
+        """``scatter`` over the live parcels whose cell ``gate`` opens (``_chosen``; 0: all):
+        a body that leaves most parcels as they are (the close-pack descent, which moves only
+        the parcels beside an overpacked cell) skips the others before their stencil's test,
+        on one byte a cell read by the parcel's cell index."""
         pc = self.pc
         part = self.part
         if ti.static(part.on):
@@ -328,7 +349,7 @@ class Interphase:
                 b = part.colours * (t // BLOCK_STRIDE) + colour
                 lo, hi = part.block_range(b, n)
                 for p in range(lo, hi):
-                    if pc.cell[p] >= 0:
+                    if self._chosen(p, gate):
                         x = pc.x[p]
                         s_lo, s_hi = self.stencil_slabs(x, self.own_cell(x), margin)
                         if part.owns(b, s_lo, s_hi):
@@ -348,7 +369,7 @@ class Interphase:
         else:
             ti.loop_config(serialize=self.serial_scatter)
             for p in range(n):
-                if pc.cell[p] >= 0:
+                if self._chosen(p, gate):
                     body(p, 0, False, arg)
 
     def scatter_passes(self, kernel, *args):
@@ -510,12 +531,17 @@ class Interphase:
         return out
 
     @ti.func
+    def parcel_volume(self, p):
+        """The solids volume of parcel p (its weight times a particle's), m3, f64."""
+        d = ti.cast(self.pc.d[p], f64)
+        return ti.cast(self.pc.w[p], f64) * (math.pi / 6.0) * d * d * d
+
+    @ti.func
     def _deposit_volume_one(self, p, _slot, plain: ti.template(), _arg):
         pc = self.pc
         inv_v = ti.static(self.inv_volume)
         x = pc.x[p]
-        d = ti.cast(pc.d[p], f64)
-        vol = ti.cast(pc.w[p], f64) * (math.pi / 6.0) * d * d * d
+        vol = self.parcel_volume(p)
         own = self.own_cell(x)
         self._add(self.pred_vol, own, vol, plain)
         self._add(self.pred_vol_v, own, ti.cast(vol * ti.cast(pc.v[p], f64), f32), plain)
@@ -523,6 +549,26 @@ class Interphase:
         i0, fr = self.stencil_base(x, -1)
         for c in range(8):
             J, wgt = self.corner_cell(i0, fr, own, c)
+            self._add(self.eps_s, J, vol * wgt * inv_v, plain)
+
+    @ti.func
+    def move_volume(self, vol, x, xn, plain: ti.template()):
+        """Move a parcel of volume ``vol`` in the solids fraction ``eps_s`` from x to xn: its
+        trilinear share (as ``deposit_volume`` makes it, wall-folded corners included) taken
+        from the stencil at x and given to the one at xn. For a body of ``scatter`` with a
+        margin of one slab (xn within a cell of x on each axis); ``pred_vol`` and its moments
+        are left as they were (the close-pack projection, whose rounds move a few parcels,
+        reads ``eps_s`` only)."""
+        inv_v = ti.static(self.inv_volume)
+        own = self.own_cell(x)
+        i0, fr = self.stencil_base(x, -1)
+        for c in range(8):
+            J, wgt = self.corner_cell(i0, fr, own, c)
+            self._add(self.eps_s, J, -vol * wgt * inv_v, plain)
+        own_n = self.own_cell(xn)
+        i0n, frn = self.stencil_base(xn, -1)
+        for c in range(8):
+            J, wgt = self.corner_cell(i0n, frn, own_n, c)
             self._add(self.eps_s, J, vol * wgt * inv_v, plain)
 
     @ti.kernel

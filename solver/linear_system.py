@@ -119,15 +119,19 @@ class FaceSystem:
         self._apply(self.d, self.q)
         self.dq[None] = sum_cells(self.shape, self.serial, self._dot_cell, ti.static((self.d, self.q)), self.partial)
         # the update and its norm as one flat loop: measured faster than by rows (a reduction
-        # with stores; the rows' form runs it at about half the speed)
+        # with stores; the rows' form runs it at about half the speed). Plain loads and
+        # stores: Taichi makes a field's ``+=`` in a parallel loop an atomic add, which made
+        # this loop 3x slower (0.9-1.2 against 0.3 ms on the 1e6 bench box's 37 x 37 x 73
+        # cells, 2 threads)
         s = 0.0
         ti.loop_config(serialize=self.serial)
         for I in ti.grouped(ti.ndrange(*self.shape)):
             if self.dq[None] > 0.0:
                 alpha = self.rz[None] / self.dq[None]
-                self.x[I] += alpha * self.d[I]
-                self.r[I] -= alpha * self.q[I]
-                s += ti.abs(self.r[I])
+                r_new = self.r[I] - alpha * self.q[I]
+                self.x[I] = self.x[I] + alpha * self.d[I]
+                self.r[I] = r_new
+                s += ti.abs(r_new)
         out = s
         if self.dq[None] <= 0.0:
             out = -1.0

@@ -250,7 +250,8 @@ class HeatTransfer(Effect):
                         mc = m * (self.thermo.enthalpy(y, T_new) - h_g) / (T_new - T_g)
                     T_new = (mc * T_g + dt * (kt + flux)) / (mc + dt * k)
                 self._T_lin[I] = T_new
-                self.transport.phi[0, I] += mc * (T_new - T_g) / m
+                # (a plain store: a field's ``+=`` in a parallel loop is an atomic add)
+                self.transport.phi[0, I] = self.transport.phi[0, I] + mc * (T_new - T_g) / m
                 if ti.static(self.has_walls):
                     if ti.static(self.fixed_wall_temperature):
                         kw = self.wall.coefficient_W_m2K * self._wall_area[I]

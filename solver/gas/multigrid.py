@@ -331,7 +331,8 @@ class Multigrid:
     @ti.func
     def _prolong_cell(self, I, ctx: ti.template()):
         lv, coarse, fvec = ti.static(ctx)
-        lv.x[I] += ti.static(self.coarse_scale) * coarse.x[I // ti.Vector(fvec)]
+        # a plain load and store (a field's ``+=`` here would be an atomic add)
+        lv.x[I] = lv.x[I] + ti.static(self.coarse_scale) * coarse.x[I // ti.Vector(fvec)]
 
     @ti.func
     def _prolong_add(self, lv: ti.template(), coarse: ti.template(), fac: ti.template()):

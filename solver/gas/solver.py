@@ -109,7 +109,7 @@ class GasSolver:
                     rho_new = (f.p[I] + x[I]) / f.RT[I]
                 else:
                     rho_new = rho_old + x[I] / (f.R_specific * f.T0)
-                f.p[I] += x[I]
+                f.p[I] = f.p[I] + x[I]       # (not ``+=``: an atomic add in a parallel loop)
                 f.rho[I] = rho_new
                 acc += V * (f.eps_g[I] * rho_new - f.eps_g_prev[I] * rho_old)
         return acc

@@ -21,10 +21,21 @@ if they overpack in turn, pass it on in the next round. Positions only: no veloc
 momentum or mass changes; a parcel never crosses a wall, a solid cell or an outlet here (it
 stops just inside its cell on that axis).
 
+The rounds cost in proportion to the parcels they move, not to all parcels: a round runs only
+over the parcels of the cells beside an overpacked one (``near``, a byte a cell, the gate of
+``Interphase.scatter_where``), and each parcel that moves takes its trilinear share of the
+solids fraction from where it was to where it goes (``Interphase.move_volume``), so the next
+round's excess needs no new deposit of every parcel. On the 1e6-parcel bench box at its
+sustained bubbling (4-5 rounds a step) a deposit of every parcel between rounds was about
+19 ms a round and the descent over all parcels 15 ms (README, "The close-pack projection's
+rounds").
+
 For one overpacked node among empty ones a round removes about ``1.6 ALPHA`` of its excess
 (parcels spread evenly over its stencil; ``sum_b prod_{c != b} w_c^2`` averages 1/3 against
 the weight's 1/8), so ``ALPHA`` = 0.4 takes about two thirds of it per round.
 """
+import itertools
+
 import taichi as ti
 
 from ..grid import INTERIOR
@@ -37,6 +48,8 @@ ROUNDS = 30          # at most this many rounds per step (README "What holds the
 ALPHA = 0.4          # step of the descent (see the module docstring)
 MAX_MOVE = 0.25      # at most this many cells per axis per round
 
+_NEIGHBOURHOOD = tuple(itertools.product((-1, 0, 1), repeat=3))   # a cell and its 26 neighbours
+
 
 @ti.data_oriented
 class ClosePackProjection:
@@ -46,6 +59,10 @@ class ClosePackProjection:
         self.ip = interphase
         self.eps_cp = float(eps_cp)
         self.excess = ti.field(ti.f32, shape=gas.shape)     # (a descent's step, not a balance)
+        # per cell (linear index, as ``ParcelStore.cell``): 1 where the cell or one of its 26
+        # neighbours has an excess, so that a parcel there may move (``_descend``'s gate)
+        nx, ny, nz = gas.shape
+        self.near = ti.field(ti.u8, shape=nx * ny * nz)
         self.peak = ti.field(f64, shape=())
         self.last_rounds = 0
         self.rounds = 0              # summed over steps (a diagnostic, read by the bench)
@@ -65,76 +82,99 @@ class ClosePackProjection:
                 e = ti.max(a - self.eps_cp - TARGET, 0.0)
                 ti.atomic_max(self.peak[None], a)
             self.excess[I] = ti.cast(e, ti.f32)
+            self.near[self._linear(I)] = ti.cast(0, ti.u8)
+        # each overpacked cell opens itself and its 26 neighbours (a store of the same value
+        # from whichever threads: no atomics needed)
+        ti.loop_config(serialize=g.serial)
+        for I in ti.grouped(ti.ndrange(*self.excess.shape)):
+            if self.excess[I] > 0.0:
+                for o in ti.static(_NEIGHBOURHOOD):
+                    J, inside = g.wrap_cell(I + ti.Vector(o))
+                    if inside:
+                        self.near[self._linear(J)] = ti.cast(1, ti.u8)
         return self.peak[None]
 
+    @ti.func
+    def _linear(self, I):
+        """The linear index of cell I (``ParcelStore.cell_of``'s)."""
+        return (I[0] * self.g.shape[1] + I[1]) * self.g.shape[2] + I[2]
+
     @ti.kernel
-    def _descend(self, n: ti.i32):
+    def _descend(self, n: ti.i32, colour: ti.i32):
+        """One round of the descent over the parcels beside an overpacked cell (``near``),
+        each moving its own share of ``eps_s`` with it (``Interphase.move_volume``, a scatter:
+        the parcels of a cell on one thread, so that a run repeats), so that the next round's
+        excess needs no deposit of every parcel."""
+        self.ip.scatter_where(n, self.near, self._descend_one, 1, 0, colour)
+
+    @ti.func
+    def _descend_one(self, p, _slot, plain: ti.template(), _arg):
         g = self.g
         pc = self.pc
         ip = self.ip
-        for p in range(n):
-            if pc.cell[p] >= 0:
-                x = pc.x[p]
-                own = ip.own_cell(x)
-                fr = ti.Vector([0.0, 0.0, 0.0])
+        x = pc.x[p]
+        own = ip.own_cell(x)
+        fr = ti.Vector([0.0, 0.0, 0.0])
+        for b in ti.static(range(3)):
+            s = (x[b] - g.origin[b]) / g.h[b] - 0.5
+            fr[b] = s - ti.floor(s)
+        # gradient (per cell length) of the trilinear excess at x, as the deposit folds it
+        grad = ti.Vector([0.0, 0.0, 0.0])
+        i0, frc = ip.stencil_base(x, -1)
+        for c in ti.static(range(8)):
+            K, _ = ip.corner_cell(i0, frc, own, c)
+            e = self.excess[K]
+            if e > 0.0:
+                wb = ti.Vector([0.0, 0.0, 0.0])
                 for b in ti.static(range(3)):
-                    s = (x[b] - g.origin[b]) / g.h[b] - 0.5
-                    fr[b] = s - ti.floor(s)
-                # gradient (per cell length) of the trilinear excess at x, as the deposit folds it
-                grad = ti.Vector([0.0, 0.0, 0.0])
-                i0, frc = ip.stencil_base(x, -1)
-                for c in ti.static(range(8)):
-                    K, _ = ip.corner_cell(i0, frc, own, c)
-                    e = self.excess[K]
-                    if e > 0.0:
-                        wb = ti.Vector([0.0, 0.0, 0.0])
-                        for b in ti.static(range(3)):
-                            wb[b] = fr[b] if ti.static((c >> b) & 1) else 1.0 - fr[b]
-                        for b in ti.static(range(3)):
-                            sgn = 1.0 if ti.static((c >> b) & 1) else -1.0
-                            others = 1.0
-                            for q in ti.static(range(3)):
-                                if ti.static(q != b):
-                                    others *= wb[q]
-                            grad[b] += sgn * e * others
-                if grad.norm() > 0.0:
-                    xn = x
-                    for b in ti.static(range(3)):
-                        step = ti.min(ti.max(-ALPHA * grad[b], -MAX_MOVE), MAX_MOVE)
-                        xn[b] = x[b] + step * g.h[b]
-                        lo = g.origin[b] + ti.cast(own[b], f64) * g.h[b]
-                        k = 0
-                        if xn[b] >= lo + g.h[b]:
-                            k = 1
-                        elif xn[b] < lo:
-                            k = -1
-                        if k != 0:
-                            eb = ti.Vector([0, 0, 0])
-                            eb[b] = k
-                            F = own + eb if k == 1 else own
-                            Fw, _ = g.wrap_face(b, F)
-                            if g.face_kind[b][Fw] != INTERIOR or g.is_fluid(own + eb) == 0:
-                                # no crossing of a wall, a solid cell or an outlet here
-                                xn[b] = lo + (0.999 if k == 1 else 0.001) * g.h[b]
-                            elif ti.static(g.periodic[b]):
-                                L = g.h[b] * g.shape[b]
-                                if xn[b] < g.origin[b]:
-                                    xn[b] += L
-                                elif xn[b] >= g.origin[b] + L:
-                                    xn[b] -= L
-                    # an edge or corner crossing can still land in a solid cell: stay
-                    if g.is_fluid(ip.own_cell(xn)) == 1:
-                        pc.x[p] = xn
-                        pc.cell[p] = pc.cell_of(xn)
+                    wb[b] = fr[b] if ti.static((c >> b) & 1) else 1.0 - fr[b]
+                for b in ti.static(range(3)):
+                    sgn = 1.0 if ti.static((c >> b) & 1) else -1.0
+                    others = 1.0
+                    for q in ti.static(range(3)):
+                        if ti.static(q != b):
+                            others *= wb[q]
+                    grad[b] += sgn * e * others
+        if grad.norm() > 0.0:
+            xn = x
+            for b in ti.static(range(3)):
+                step = ti.min(ti.max(-ALPHA * grad[b], -MAX_MOVE), MAX_MOVE)
+                xn[b] = x[b] + step * g.h[b]
+                lo = g.origin[b] + ti.cast(own[b], f64) * g.h[b]
+                k = 0
+                if xn[b] >= lo + g.h[b]:
+                    k = 1
+                elif xn[b] < lo:
+                    k = -1
+                if k != 0:
+                    eb = ti.Vector([0, 0, 0])
+                    eb[b] = k
+                    F = own + eb if k == 1 else own
+                    Fw, _ = g.wrap_face(b, F)
+                    if g.face_kind[b][Fw] != INTERIOR or g.is_fluid(own + eb) == 0:
+                        # no crossing of a wall, a solid cell or an outlet here
+                        xn[b] = lo + (0.999 if k == 1 else 0.001) * g.h[b]
+                    elif ti.static(g.periodic[b]):
+                        L = g.h[b] * g.shape[b]
+                        if xn[b] < g.origin[b]:
+                            xn[b] += L
+                        elif xn[b] >= g.origin[b] + L:
+                            xn[b] -= L
+            # an edge or corner crossing can still land in a solid cell: stay
+            if g.is_fluid(ip.own_cell(xn)) == 1:
+                ip.move_volume(ip.parcel_volume(p), x, xn, plain)
+                pc.x[p] = xn
+                pc.cell[p] = pc.cell_of(xn)
 
     def project(self):
         """Rounds of descent until no gas cell is more than TRIGGER above close pack (at most
-        ROUNDS); leaves the interphase's deposit at the parcels' final positions."""
+        ROUNDS); leaves the interphase's solids fraction ``eps_s`` at the parcels' final
+        positions (one deposit of every parcel, then each round's moved parcels carry their
+        share; ``pred_vol`` and its moments stay those of the positions before the rounds)."""
         rounds = 0
         self.ip.deposit_volume()
         while rounds < ROUNDS and self._excess() > self.eps_cp + TRIGGER:
-            self._descend(self.pc.n)
-            self.ip.deposit_volume()
+            self.ip.scatter_passes(self._descend, self.pc.n)
             rounds += 1
         self.last_rounds = rounds
         self.rounds += rounds
@@ -144,4 +184,4 @@ class ClosePackProjection:
         """Load the descent's kernel now (over no parcels: nothing moves). A bed that needs
         no round for many steps would otherwise load it at the first step that does, and a
         timing of that step (``reactor-designer bench``) would charge the loading to it."""
-        self._descend(0)
+        self._descend(0, 0)
