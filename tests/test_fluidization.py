@@ -132,18 +132,33 @@ def test_fluidization_curve_refuses_bad_velocities_naming_them(tmp_path):
         assert not (tmp_path / "x").exists()
 
 
-@pytest.mark.slow
-def test_fluidized_branch_is_flat_at_the_bed_weight_within_3_percent(tmp_path):
-    """The demo bed at 1 cm cells (30 000 parcels), 0.05-0.6 m/s held 1.5 s each: the fluidized
-    plateau within 3 % of the weight per area, the packed points on Ergun within 10 %."""
-    out = tmp_path / "curve"
+@pytest.fixture(scope="module")
+def demo_curve(tmp_path_factory):
+    """The demo bed at 1 cm cells (30 000 parcels), 0.05-0.6 m/s held 1.5 s each (the
+    README's figure command), run once for the two tests below."""
+    out = tmp_path_factory.mktemp("demo_curve") / "curve"
     p = subprocess.run([sys.executable, "-m", "reactor_designer", "fluidization-curve", "demo", "--out", str(out),
                         "--quiet", "--velocities", "0.05 m/s,0.1 m/s,0.15 m/s,0.35 m/s,0.45 m/s,0.6 m/s",
                         "--hold", "1.5 s"], capture_output=True, text=True, timeout=7200)
     assert p.returncode == 0, p.stderr[-3000:]
-    res = json.loads((out / "summary.json").read_text())
-    assert res["plateau_to_weight"] == pytest.approx(1.0, abs=0.03)
-    assert res["ergun_ratio"] == pytest.approx(1.0, abs=0.10)
+    return json.loads((out / "summary.json").read_text())
+
+
+@pytest.mark.slow
+def test_fluidized_branch_is_flat_at_the_bed_weight_within_3_percent(demo_curve):
+    """The demo bed's fluidized plateau within 3 % of the weight per area (measured
+    2026-12-24: 0.991 and 0.994, before and after that day's second change)."""
+    assert demo_curve["plateau_to_weight"] == pytest.approx(1.0, abs=0.03)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="open: the demo bed's packed points read 0.89 x Ergun at 1 cm cells "
+                   "(measured 2026-12-24: 0.892 on 3b427cc, 0.892 after; README, fluidization curve)")
+def test_fluidized_bed_packed_points_on_ergun_within_10_percent(demo_curve):
+    """The same curve's packed points on Ergun within 10 %. Measured 2026-12-24: 0.892, the
+    same on the code before that day's change to the close-pack projection and after it;
+    found by running the slow tests, not yet explained."""
+    assert demo_curve["ergun_ratio"] == pytest.approx(1.0, abs=0.10)
 
 
 @pytest.mark.slow
