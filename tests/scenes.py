@@ -61,3 +61,21 @@ def run(model, t_end, on_step=None):
             on_step(model, r)
         dt = model.stable_dt(r)
     return model
+
+
+def model_in_two_blocks(scene):
+    """A Model of ``scene`` whose scatters run in two blocks of the slab partition on any
+    thread count (``REACTOR_DESIGNER_SCATTER_BLOCKS=2`` while it is built), so that the plain
+    adds of a block pass and the one-thread pass of the parcels past a block both run."""
+    import os
+
+    from solver.model import Model
+    old = os.environ.get("REACTOR_DESIGNER_SCATTER_BLOCKS")
+    os.environ["REACTOR_DESIGNER_SCATTER_BLOCKS"] = "2"
+    try:
+        return Model(scene)
+    finally:
+        if old is None:
+            del os.environ["REACTOR_DESIGNER_SCATTER_BLOCKS"]
+        else:
+            os.environ["REACTOR_DESIGNER_SCATTER_BLOCKS"] = old

@@ -2,12 +2,12 @@
 beside an overpacked cell, and each moved parcel carries its share of the solids fraction, so
 that what the rounds leave is the deposit of where the parcels end, with no deposit of every
 parcel between rounds."""
-import os
 
 import numpy as np
 import pytest
 
 from reactor_designer.bench import bubbling_box_scene
+from scenes import model_in_two_blocks
 
 DT = 5e-4
 
@@ -16,16 +16,7 @@ DT = 5e-4
 def overpacked():
     """A bubbling box under the slab partition (two blocks: the plain adds and the one-thread
     pass both run), its bed's lower half squeezed to 0.7 of its height: overpacked."""
-    from solver.model import Model
-    old = os.environ.get("REACTOR_DESIGNER_SCATTER_BLOCKS")
-    os.environ["REACTOR_DESIGNER_SCATTER_BLOCKS"] = "2"
-    try:
-        m = Model(bubbling_box_scene(8000, parcels_per_cell=4.0))
-    finally:
-        if old is None:
-            del os.environ["REACTOR_DESIGNER_SCATTER_BLOCKS"]
-        else:
-            os.environ["REACTOR_DESIGNER_SCATTER_BLOCKS"] = old
+    m = model_in_two_blocks(bubbling_box_scene(8000, parcels_per_cell=4.0))
     m.initialize()
     m.step(DT)
     pc = m.parcels

@@ -2,12 +2,12 @@
 blocks of parcels, a thread each, that own x-slabs of the grid deposit what one thread
 deposits, each parcel once, sorted or not, and a step under the partition repeats bit for
 bit."""
-import os
 
 import numpy as np
 import pytest
 
 from reactor_designer.bench import bubbling_box_scene
+from scenes import model_in_two_blocks
 
 SHARES_ONE_MODEL = True
 SUMS = ("eps_s", "k_cell", "k_us_cell", "s_vol", "s_vol_v", "s_vol_v2", "s_wd3", "count")
@@ -16,16 +16,7 @@ DT = 5e-4
 
 @pytest.fixture(scope="module")
 def model():
-    from solver.model import Model
-    old = os.environ.get("REACTOR_DESIGNER_SCATTER_BLOCKS")
-    os.environ["REACTOR_DESIGNER_SCATTER_BLOCKS"] = "2"   # two blocks on any thread count
-    try:
-        m = Model(bubbling_box_scene(8000, parcels_per_cell=4.0))
-    finally:
-        if old is None:
-            del os.environ["REACTOR_DESIGNER_SCATTER_BLOCKS"]
-        else:
-            os.environ["REACTOR_DESIGNER_SCATTER_BLOCKS"] = old
+    m = model_in_two_blocks(bubbling_box_scene(8000, parcels_per_cell=4.0))
     m.initialize()
     for _ in range(5):
         m.step(DT)
