@@ -46,9 +46,8 @@ Shared by every solids model. Kernels:
 * ``deposit_volume``: the solids fraction of the predicted state, for the packing
   projection, with that state's per-cell volume, momentum and centroid (nearest grid
   point). ``Model.solids_fraction`` calls it again after a step for the end-of-step state.
-* ``interp_cell`` / ``interp_faces`` (``ti.func``): trilinear interpolation with the same fold;
-  ``interp_face_field`` interpolates a face field trilinearly about the faces (the packing
-  correction velocity, whose divergence within a cell is then the grid's).
+* the interpolations to a parcel (``interp_cell``, ``interp_faces``, ``interp_face_field``,
+  with the same fold) come from ``solver.interpolation``.
 
 Solids velocity statistics are volume-weighted (mass-weighted for a single density).
 """
@@ -59,6 +58,7 @@ import taichi as ti
 
 from . import runtime
 from .grid import INLET, INTERIOR, OUTLET
+from .interpolation import Interpolation
 
 f32, f64 = ti.f32, ti.f64
 # Taichi's CPU backend hands a parallel range-for to its threads in tasks of at least 512
@@ -70,7 +70,7 @@ BLOCK_STRIDE = 512
 
 
 @ti.data_oriented
-class Interphase:
+class Interphase(Interpolation):
     def __init__(self, gas, parcels, eps_g_min: float = 0.2, mean_velocity_field: bool = False,
                  stress_gradient: bool = False):
         self.g = gas
@@ -111,141 +111,12 @@ class Interphase:
         self.serial_scatter = runtime.serial_scatter()   # few CPU threads: plain adds beat atomics
         self.part = parcels.partition                      # and a thread per slab block (``scatter``)
 
-    # ------------------------------------------------------------------ geometry helpers
-    @ti.func
-    def own_cell(self, x):
-        g = self.g
-        i = ti.Vector([0, 0, 0])
-        for b in ti.static(range(3)):
-            i[b] = ti.min(ti.max(ti.cast(ti.floor((x[b] - g.origin[b]) / g.h[b]), ti.i32), 0), g.shape[b] - 1)
-        return i
-
-    @ti.func
-    def cell_lower(self, I):
-        """The lower corner of cell I (m, f64)."""
-        g = self.g
-        lo = ti.Vector([0.0, 0.0, 0.0])
-        for b in ti.static(range(3)):
-            lo[b] = g.origin[b] + ti.cast(I[b], f64) * g.h[b]
-        return lo
-
+    # ------------------------------------------------------------------ predicted state
     @ti.func
     def predicted_centroid(self, I):
         """The volume-weighted centre of the predicted state's solids in cell I (``pred_vol``
         > 0; ``deposit_volume``), m, f64."""
         return self.cell_lower(I) + ti.cast(self.pred_vol_x[I], f64) / self.pred_vol[I]
-
-    @ti.func
-    def stencil_base(self, x, a: ti.template()):
-        """Lower corner and fractional position of x in the trilinear stencil of the cell
-        centres (``a = -1``) or of the faces of axis ``a``: (index, fractions), unwrapped."""
-        g = self.g
-        i0 = ti.Vector([0, 0, 0])
-        fr = ti.Vector([0.0, 0.0, 0.0])
-        for b in ti.static(range(3)):
-            s = (x[b] - g.origin[b]) / g.h[b] - (0.0 if b == a else 0.5)
-            i0[b] = ti.cast(ti.floor(s), ti.i32)
-            fr[b] = s - i0[b]
-        return i0, fr
-
-    @ti.func
-    def stencil_corner(self, i0, fr, c):
-        """Index and trilinear weight of corner ``c`` (0..7, bit b the upper side of axis b)
-        of the stencil at ``i0``, ``fr`` (``stencil_base``). ``c`` is a run-time value: the
-        corner loops are loops, not eight inlined copies (a model's kernels build 1.7x faster;
-        the deposit runs some 5-10 % slower, the push as fast: README, "Solver")."""
-        J = i0
-        wgt = 1.0
-        for b in ti.static(range(3)):
-            up = (c >> b) & 1
-            J[b] += up
-            wgt *= fr[b] if up else 1.0 - fr[b]
-        return J, wgt
-
-    @ti.func
-    def corner_cell(self, i0, fr, own, c):
-        """Cell and trilinear weight of corner c (0..7) of the cell-centred stencil
-        ``i0``, ``fr`` (``stencil_base(x, -1)``); a corner outside the gas folds onto ``own``.
-        In a deep cell (``GasFields.deep``: no corner can be outside) the corner is its own
-        index, unchecked."""
-        g = self.g
-        J, wgt = self.stencil_corner(i0, fr, c)
-        K = J
-        if g.deep[own] == 0:
-            Kw, inside = g.wrap_cell(J)
-            if not inside or g.fluid[Kw] == 0:
-                Kw = own
-            K = Kw
-        return K, wgt
-
-    @ti.func
-    def interp_cell(self, fld: ti.template(), x, own):
-        i0, fr = self.stencil_base(x, -1)
-        val = 0.0
-        for c in range(8):
-            J, wgt = self.corner_cell(i0, fr, own, c)
-            val += wgt * fld[J]
-        return val
-
-    @ti.func
-    def mean_solids_velocity(self, x, own):
-        """Volume-weighted mean solids velocity at x (trilinear, consistent with eps_s)."""
-        i0, fr = self.stencil_base(x, -1)
-        num = ti.Vector([0.0, 0.0, 0.0])
-        den = 0.0
-        for c in range(8):
-            J, wgt = self.corner_cell(i0, fr, own, c)
-            num += wgt * self.vol_v[J]
-            den += wgt * self.eps_s[J]
-        res = ti.Vector([0.0, 0.0, 0.0])
-        if den > 0.0:
-            res = num / den
-        return res
-
-    @ti.func
-    def interp_faces(self, x, own):
-        """The face data at x: row a holds gas velocity, pressure gradient and (with
-        ``stress_gradient``) solid-stress gradient along axis a (f32), the trilinear
-        interpolation of ``face_at_cells`` (each cell's mean of its two faces of each axis),
-        so that the transpose is the deposit's face sums (a face takes the mean of its two
-        cells')."""
-        i0, fr = self.stencil_base(x, -1)
-        val = ti.Matrix.zero(f32, 3, self.face_columns)
-        for c in range(8):
-            J, wgt = self.corner_cell(i0, fr, own, c)
-            val += ti.cast(wgt, f32) * self.face_at_cells[J]
-        return val
-
-    @ti.func
-    def face_corner(self, a: ti.template(), i0, fr, own, c):
-        """Face of axis a and trilinear weight of corner c (0..7) of the face-centred stencil
-        ``i0``, ``fr`` (``stencil_base(x, a)``); a corner face outside the gas folds onto the
-        own cell's faces; in a deep cell (``GasFields.deep``) none can be, and the corner
-        is its own index, unchecked."""
-        g = self.g
-        ea = ti.Vector([0, 0, 0])
-        ea[a] = 1
-        J, wgt = self.stencil_corner(i0, fr, c)
-        K = J
-        if g.deep[own] == 0:
-            Kw, inside = g.wrap_face(a, J)
-            valid = inside
-            if inside:
-                valid = g.is_fluid(Kw - ea) == 1 or g.is_fluid(Kw) == 1
-            if not valid:
-                Kw = own if J[a] <= own[a] else own + ea
-            K = Kw
-        return K, wgt
-
-    @ti.func
-    def interp_face_field(self, fld: ti.template(), a: ti.template(), x, own, zero):
-        """Trilinear interpolation of any face field of axis a to x (``zero`` sets the type)."""
-        i0, fr = self.stencil_base(x, a)
-        val = zero
-        for c in range(8):
-            K, wgt = self.face_corner(a, i0, fr, own, c)
-            val += ti.cast(wgt, f32) * fld[K]
-        return val
 
     # ------------------------------------------------------------------ deposition
     @ti.kernel

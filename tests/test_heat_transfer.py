@@ -5,6 +5,7 @@ import math
 import cantera as ct
 import numpy as np
 import pytest
+import taichi as ti
 from scipy import integrate, special
 
 from scenes import air, box_scene, column_scene, thermal_gas
@@ -163,3 +164,41 @@ def test_energy_and_element_ledgers_close_with_hot_and_cold_inlets_mixing():
         gained = s1[f"element_{el}_content_kg"] - s0[f"element_{el}_content_kg"]
         net = s1[f"element_{el}_in_kg"] - s1[f"element_{el}_out_kg"]
         assert abs(net - gained) < 1e-3 * s1[f"element_{el}_in_kg"], el
+
+
+@ti.kernel
+def _invert(th: ti.template(), ys: ti.types.ndarray(), Ts: ti.types.ndarray(), guess: ti.types.ndarray(),
+            out: ti.types.ndarray()):
+    for p in range(Ts.shape[0]):
+        y = ti.Vector([0.0] * th.ns, dt=ti.f64)
+        for s in ti.static(range(th.ns)):
+            y[s] = ys[p, s]
+        h = th.enthalpy(y, Ts[p])
+        T = th.temperature_of(y, h, guess[p])
+        out[p, 0] = T
+        out[p, 1] = th.enthalpy(y, T) - h
+
+
+def test_gas_temperature_inverts_the_enthalpy_table():
+    """The gas temperature from its enthalpy (``GasThermo.temperature_of``) returns the
+    temperature the table's enthalpy came from, for any composition and from any first
+    guess across the table (to 1e-6 K, the enthalpy to rounding), and the table's end where
+    the enthalpy lies beyond it."""
+    from solver.gas.thermo import of
+    scene = column_scene(4, 0.01, [("in", 1e-4, 300.0, air())], thermal_gas(300.0))
+    th = of(Model(scene))
+    rng = np.random.default_rng(5)
+    n = 4000
+    T_hi = th.T_lo + th.dT * (th.nT - 1)
+    ys = rng.dirichlet(np.full(th.ns, 0.3), n)
+    Ts = rng.uniform(th.T_lo + 0.5, T_hi - 0.5, n)
+    Ts[:20] = th.T_lo - 50.0                 # beyond the table: its end values hold
+    Ts[20:40] = T_hi + 50.0
+    guess = rng.uniform(th.T_lo, T_hi, n)
+    out = np.zeros((n, 2))
+    _invert(th, ys, Ts, guess, out)
+    assert np.abs(out[40:, 0] - Ts[40:]).max() < 1e-6
+    h_scale = np.abs(th.h_host).max()
+    assert np.abs(out[40:, 1]).max() < 1e-12 * h_scale
+    np.testing.assert_allclose(out[:20, 0], th.T_lo)
+    np.testing.assert_allclose(out[20:40, 0], T_hi)

@@ -1,8 +1,10 @@
 """The interpolation stencils' fast path: in a deep cell (``GridGeometry.deep``: the cell and
 its 26 neighbours are gas, none across a periodic face) the trilinear stencils index their
 corners unchecked. That must find the same corners as the checked fold: the interpolations
-at any point read the same values whether the fast path is taken or not, and only cells
-whose whole neighbourhood is gas are deep."""
+at any point read the same values whether the fast path is taken or not (bit for bit), and
+only cells whose whole neighbourhood is gas are deep; and ``interp_face_vector``, which reads
+the three face stencils as four pairs of faces each, reads what ``interp_face_field`` reads,
+to the rounding of its f32 sums."""
 import dataclasses
 
 import numpy as np
@@ -52,6 +54,9 @@ def _probe(ip: ti.template(), fld: ti.template(), u0: ti.template(), u1: ti.temp
         out[p, 1] = ip.interp_face_field(u0, 0, x, own, 0.0)
         out[p, 2] = ip.interp_face_field(u1, 1, x, own, 0.0)
         out[p, 3] = ip.interp_face_field(u2, 2, x, own, 0.0)
+        v = ip.interp_face_vector([u0, u1, u2], x, own)
+        for a in ti.static(range(3)):
+            out[p, 4 + a] = v[a]
 
 
 @pytest.mark.parametrize("periodic", [(False, False, False), (True, False, True)], ids=["walls_and_step", "periodic"])
@@ -75,11 +80,15 @@ def test_deep_cells_interpolate_as_the_folded_stencil(periodic):
     cells = np.argwhere(fluid)
     pick = cells[rng.integers(0, len(cells), 4000)]
     xs = (pick + rng.uniform(0.0, 1.0, pick.shape)) * h
-    fast = np.zeros((len(xs), 4))
+    fast = np.zeros((len(xs), 7))
     _probe(ip, g.eps_g, g.u[0], g.u[1], g.u[2], xs, fast)
     g.deep.fill(0)                       # every cell through the checked fold
-    folded = np.zeros((len(xs), 4))
+    folded = np.zeros((len(xs), 7))
     _probe(ip, g.eps_g, g.u[0], g.u[1], g.u[2], xs, folded)
     in_deep = deep[tuple(pick.T)]
     assert in_deep.sum() > 500 and (~in_deep).sum() > 500
     np.testing.assert_array_equal(fast, folded)
+    # the vector sums in f32 (the packing velocity's type), its weights rounded in another
+    # grouping: each of the eight terms and the sum within a few f32 ulps of the loop's
+    scale = max(np.abs(g.u[a].to_numpy()).max() for a in range(3))
+    np.testing.assert_allclose(fast[:, 4:], fast[:, 1:4], rtol=0.0, atol=8 * 2.0 ** -23 * scale)

@@ -149,13 +149,39 @@ class GasThermo:
         return (1.0 - w) * self.k_tab[i] + w * self.k_tab[i + 1]
 
     @ti.func
+    def _node_enthalpy(self, y, i):
+        """The mixture's enthalpy at table node i."""
+        v = 0.0
+        for s in ti.static(range(self.ns)):
+            v += y[s] * self.h_tab[s, i]
+        return v
+
+    @ti.func
     def temperature_of(self, y, h, T_guess):
-        """T with enthalpy(y, T) = h: Newton from T_guess on the monotone table, clamped."""
-        T = T_guess
-        T_hi = self.T_lo + self.dT * (self.nT - 1)
-        for _ in ti.static(range(4)):
-            T = ti.min(ti.max(T + (h - self.enthalpy(y, T)) / self.heat_capacity(y, T), self.T_lo), T_hi)
-        return T
+        """T with enthalpy(y, T) = h, clamped to the table: the table is linear in T between
+        its nodes (and increasing, cp > 0), so from the segment of T_guess the walk goes to
+        the segment that holds h (a step's change seldom leaves the segment) and inverts its
+        line exactly. Two mixture sums where Newton on the table took eight (four steps of
+        enthalpy and cp), and enthalpy(y, T) returns h to rounding, where Newton's steps with
+        the tabulated cp, which is not the segment's slope, stopped short of it."""
+        i, _frac = self._slot(T_guess)
+        h0 = self._node_enthalpy(y, i)
+        h1 = self._node_enthalpy(y, i + 1)
+        for _step in range(self.nT):
+            if h < h0 and i > 0:
+                i -= 1
+                h1 = h0
+                h0 = self._node_enthalpy(y, i)
+            elif h > h1 and i < self.nT - 2:
+                i += 1
+                h0 = h1
+                h1 = self._node_enthalpy(y, i + 1)
+            else:
+                break
+        w = 0.0
+        if h1 > h0:
+            w = ti.min(ti.max((h - h0) / (h1 - h0), 0.0), 1.0)
+        return self.T_lo + (ti.cast(i, f64) + w) * self.dT
 
     @ti.func
     def R_specific(self, y):

@@ -41,11 +41,11 @@ class GasAtParticle:
         own = ip.own_cell(x)
         ug = ti.Vector([0.0, 0.0, 0.0], dt=f32)
         gp = ti.Vector([0.0, 0.0, 0.0], dt=f32)
-        fm = ip.interp_faces(x, own)
+        fm, eg64 = ip.interp_faces(x, own)
         for a in ti.static(range(3)):
             ug[a] = fm[a, 0]
             gp[a] = fm[a, 1]
-        eg = ti.cast(ip.interp_cell(g.eps_g, x, own), f32)
+        eg = ti.cast(eg64, f32)
         eg_d = ti.min(ti.max(eg, ti.cast(1.0 - DRAG_EPS_S_MAX, f32)), ti.cast(1.0 - 1e-7, f32))
         rp = ti.cast(pc.rho[p], f32)
         rg = ti.cast(g.rho[own], f32)

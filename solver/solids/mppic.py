@@ -248,13 +248,13 @@ class MPPIC(PackingCorrection):
                 ug = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                 gp = ti.Vector([0.0, 0.0, 0.0], dt=f32)
                 gt = ti.Vector([0.0, 0.0, 0.0], dt=f32)
-                fm = ip.interp_faces(x, own)
+                fm, eg64 = ip.interp_faces(x, own)
                 for a in ti.static(range(3)):
                     ug[a] = fm[a, 0]
                     gp[a] = fm[a, 1]
                     if ti.static(not self.implicit):
                         gt[a] = fm[a, 2]
-                eg = ti.cast(ip.interp_cell(g.eps_g, x, own), f32)
+                eg = ti.cast(eg64, f32)
                 eg_d = ti.min(ti.max(eg, 1.0 - eps_cp), ti.cast(1.0 - 1e-7, f32))
                 es_d = 1.0 - eg_d
                 rg = ti.cast(g.rho[own], f32)

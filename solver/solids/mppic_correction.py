@@ -62,9 +62,7 @@ class PackingCorrection:
         x = pc.x[p]
         v = pc.v[p]
         own = ip.own_cell(x)
-        uc = ti.Vector([0.0, 0.0, 0.0], dt=f32)
-        for a in ti.static(range(3)):
-            uc[a] = ip.interp_face_field(self.packing.uc[a], a, x, own, ti.cast(0.0, f32))
+        uc = ip.interp_face_vector(self.packing.uc, x, own)
         # overpacked: the parcel's own cell or the fraction interpolated to it (an
         # isolated dense cell interpolates below close pack at most of its parcels)
         es_p = ti.cast(ti.max(ip.interp_cell(ip.eps_s, x, own), ip.eps_s[own]), f32)
