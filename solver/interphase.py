@@ -183,9 +183,10 @@ class Interphase(Interpolation):
         a loop with one thread per block of the colour runs the parcels whose stencil
         (``stencil_slabs``, widened by ``margin`` slabs for a body that also writes its own
         cell's neighbours) lies inside what their block may write, with ``plain`` True (no
-        other thread writes those cells in that loop) and ``slot`` the block (for a body's
-        global sums, which its solids model keeps per block), and marks the others, which
-        one thread then runs in index order with slot 0, after the last colour. Else one
+        other thread writes those cells in that loop) and ``slot`` the block's entry of a
+        per-block sum field (``SlabPartition.slots``: for a body's global sums, added there
+        plainly), and marks the others, which one thread then runs in index order with slot
+        0, after the last colour. Else one
         loop: on one thread where ``serial_scatter`` (plain adds), in parallel with atomic
         adds otherwise (a GPU, many CPU threads). A ``+=`` in the body to anything else than
         the block's cells (a global sum) stays atomic."""
@@ -224,7 +225,7 @@ class Interphase(Interpolation):
                         x = pc.x[p]
                         s_lo, s_hi = self.stencil_slabs(x, self.own_cell(x), margin)
                         if part.owns(b, s_lo, s_hi):
-                            body(p, b, True, arg)
+                            body(p, b * ti.static(part.slot_stride), True, arg)
                         else:
                             part.deferred[p] = ti.cast(1, ti.u8)
                             part.n_deferred[None] += 1

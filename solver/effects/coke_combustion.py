@@ -82,7 +82,14 @@ class CokeCombustion(Effect):
         self._demand = ti.field(f64, shape=shape)        # kg O2 / (s atm) the cell's parcels would take
         self._p_o2 = ti.field(f64, shape=shape)          # implicit O2 partial pressure (atm)
         self._src = ti.field(f64, shape=(5, *shape))     # O2 taken, CO, CO2, H2O given (kg), gas enthalpy (J)
-        self._sums = ti.field(f64, shape=4)              # [solids to gas kg, clipped kg, CO oxidised kg, -]
+        # CO oxidised in the gas and the round-off clipped from its species (kg): 0-d fields,
+        # summed per thread in the cell loop (an element of a wider field takes an atomic add
+        # a cell there, the threads contending for it)
+        self._co_oxidised = ti.field(f64, shape=())
+        self._clipped = ti.field(f64, shape=())
+        # coke burnt to gas (kg), per block of the burn's scatter (``SlabPartition.slots``):
+        # added to one shared sum, 20 ns a parcel (2 threads contending for it)
+        self._burnt = ti.field(f64, shape=self.pc.partition.slots)
         self.carbon_in_kg = self.hydrogen_in_kg = 0.0
         self.carbon_out_kg = self.hydrogen_out_kg = self.solids_out_kg = 0.0
         self.solids_to_gas_total_kg = 0.0
@@ -110,7 +117,9 @@ class CokeCombustion(Effect):
             for m, _, _, comp in model.last_flow.injected:
                 self.carbon_in_kg += m * float(comp.get("C", 0.0))
                 self.hydrogen_in_kg += m * float(comp.get("H", 0.0))
-        self._sums.fill(0.0)
+        self._burnt.fill(0.0)
+        self._co_oxidised[None] = 0.0
+        self._clipped[None] = 0.0
         self._clear_sources()
         if n:
             self.ip.scatter_passes(self._oxygen_demand, n)
@@ -118,11 +127,11 @@ class CokeCombustion(Effect):
             self.ip.scatter_passes(self._burn, n, dt)
         self._gas_update(dt)
         self.heat._temperature_from_enthalpy()
-        s = self._sums.to_numpy()
-        self.last_solids_to_gas_kg = float(s[0])
-        self.solids_to_gas_total_kg += float(s[0])
-        self.clipped_total_kg += float(s[1])
-        self.co_oxidised_total_kg += float(s[2])
+        burnt = float(self._burnt.to_numpy().sum())
+        self.last_solids_to_gas_kg = burnt
+        self.solids_to_gas_total_kg += burnt
+        self.clipped_total_kg += float(self._clipped[None])
+        self.co_oxidised_total_kg += float(self._co_oxidised[None])
 
     @ti.kernel
     def _clear_sources(self):
@@ -199,7 +208,7 @@ class CokeCombustion(Effect):
         self.ip.scatter(n, self._burn_one, 0, dt, colour)
 
     @ti.func
-    def _burn_one(self, p, _slot, plain: ti.template(), dt):
+    def _burn_one(self, p, slot, plain: ti.template(), dt):
         I = self.ip.own_cell(self.pc.x[p])
         T = ti.cast(self.heat.T_parcel[p], f64)
         m = self._mass(p)
@@ -243,7 +252,7 @@ class CokeCombustion(Effect):
             self._add_src(2, I, co2 * self.M_CO2, plain)
             self._add_src(3, I, h2o * self.M_H2O, plain)
             self._add_src(4, I, -d_e, plain)
-            self._sums[0] += d_c + d_h
+            self.ip.scatter_add(self._burnt, slot, d_c + d_h, plain)
 
     @ti.kernel
     def _gas_update(self, dt: f64):
@@ -276,11 +285,11 @@ class CokeCombustion(Effect):
                     ms[self.i_co] -= n_mol * self.M_CO
                     ms[self.i_o2] -= 0.5 * n_mol * self.M_O2
                     ms[self.i_co2] += n_mol * self.M_CO2
-                    self._sums[2] += n_mol * self.M_CO
+                    self._co_oxidised[None] += n_mol * self.M_CO
                 m_new = 0.0
                 for s in ti.static(range(self.thermo.ns)):
                     if ms[s] < 0.0:            # round-off only (the sources are bounded)
-                        self._sums[1] += -ms[s]
+                        self._clipped[None] += -ms[s]
                         ms[s] = 0.0
                     m_new += ms[s]
                 if m_new > 0.0:

@@ -88,7 +88,9 @@ class HeatTransfer(Effect):
         self.has_walls = self.wall.mode != "adiabatic"
         self.fixed_wall_temperature = self.wall.mode == "temperature"
         self._wall_area = ti.field(f64, shape=self.gas.shape) if self.has_walls else None
-        self._sums = ti.field(f64, shape=3)           # [wall heat in, parcels' content, parcels out]
+        # the step's wall heat in (J): a 0-d field, which Taichi sums per thread in a parallel
+        # loop (an element of a wider field it adds to atomically, each add contending)
+        self._wall_heat = ti.field(f64, shape=())
         self.energy_in_J = 0.0
         self.energy_out_J = 0.0
         self.wall_heat_J = 0.0
@@ -147,7 +149,7 @@ class HeatTransfer(Effect):
             self._parcel_update(n, dt)
         self._temperature_from_enthalpy()
         out = float(self._parcel_sums(n)[3]) if n else 0.0
-        wall = float(self._sums[0])
+        wall = float(self._wall_heat[None])
         fed = 0.0
         if model.last_flow is not None:       # parcels the solids inlets injected this step
             fed = sum(m * c * (T - T_REF_K) for m, c, T, _ in model.last_flow.injected)
@@ -161,7 +163,7 @@ class HeatTransfer(Effect):
         for I in ti.grouped(self._k_sum):
             self._k_sum[I] = 0.0
             self._kt_sum[I] = 0.0
-        self._sums[0] = 0.0
+        self._wall_heat[None] = 0.0
 
     @ti.kernel
     def _temperature_from_enthalpy(self):
@@ -255,9 +257,9 @@ class HeatTransfer(Effect):
                 if ti.static(self.has_walls):
                     if ti.static(self.fixed_wall_temperature):
                         kw = self.wall.coefficient_W_m2K * self._wall_area[I]
-                        self._sums[0] += dt * kw * (self.wall.temperature_K - T_new)
+                        self._wall_heat[None] += dt * kw * (self.wall.temperature_K - T_new)
                     else:
-                        self._sums[0] += dt * flux
+                        self._wall_heat[None] += dt * flux
 
     @ti.kernel
     def _parcel_update(self, n: ti.i32, dt: f64):

@@ -25,6 +25,13 @@ With one pass and no halo (as before 2026-12-24) the parcels of the slabs beside
 block boundary, some 12 % of a 1e6-parcel bubbling box, went to the one-thread pass: a
 third of the packing correction's time, while the other thread idled.
 
+A body's sums that are not a cell's (momentum given to the walls, mass removed) go to its
+block's entry of a per-block field (the ``slot`` the scatter hands it), with plain adds in
+the passes. The entries of two blocks lie ``SLOT_STRIDE`` apart, 192 bytes for an f64
+3-vector: in one 64-byte cache line, two threads' plain adds to their own entries made the
+line travel between the cores at every add (false sharing), as an atomic add to one shared
+sum does (each of them 20 ns a parcel on 2 threads, against 0.3 ns in a register).
+
 Each cell's sum is then made in an order fixed by the parcels' state (the even blocks'
 parcels, the odd blocks', then the one-thread pass's, each block in index order): a run
 repeats bit for bit on the same thread count, as the one-thread scatter did. The partition
@@ -38,6 +45,8 @@ import taichi as ti
 
 HALO_SLABS = 3          # slabs either side of its own that a block may write, at most
 COLOURS = 2             # passes of a scatter: the even blocks, then the odd
+#: entries of a per-block sum field between two blocks' entries (``SlabPartition.slots``)
+SLOT_STRIDE = 8
 
 
 @ti.data_oriented
@@ -51,6 +60,10 @@ class SlabPartition:
         self.on = self.threads > 1
         self.blocks = COLOURS * self.threads if self.on else 1
         self.colours = COLOURS if self.on else 1
+        # the size of a per-block sum field: block b's entry is ``b * slot_stride`` (the slot
+        # the scatter hands its body; the one-thread pass's is entry 0, block 0's)
+        self.slot_stride = SLOT_STRIDE if self.on else 1
+        self.slots = self.blocks * self.slot_stride
         B = self.blocks
         self.p_start = ti.field(ti.i32, shape=B + 1)
         self.i_start = ti.field(ti.i32, shape=B + 1)

@@ -112,7 +112,7 @@ class MPPIC(PackingCorrection):
         self.fluct_cell = ti.Vector.field(6, f32, shape=gas.shape if self.damping else (1, 1, 1))
         # the step's sums over parcels that the packing correction's scatter makes per block
         # of parcels (``Interphase.scatter``: one entry per thread there, read as their sum)
-        blocks = parcels.partition.blocks
+        blocks = parcels.partition.slots      # a scatter's sums by block (``SlabPartition.slots``)
         self.removed_mass = ti.field(f64, shape=blocks)
         self.removed_count = ti.field(ti.i32, shape=blocks)
         self.max_speed = ti.field(f64, shape=())
