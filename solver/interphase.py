@@ -431,17 +431,36 @@ class Interphase(Interpolation):
         margin of one slab (xn within a cell of x on each axis); ``pred_vol`` and its moments
         are left as they were (the close-pack projection, whose rounds move a few parcels,
         reads ``eps_s`` only)."""
+        self._add_volume_at(-vol, x, plain)
+        self._add_volume_at(vol, xn, plain)
+
+    @ti.func
+    def _add_volume_at(self, vol, x, plain: ti.template()):
+        """A parcel volume ``vol`` (negative: taken out) at x into ``eps_s``: its trilinear
+        share, as ``deposit_volume`` makes it."""
         inv_v = ti.static(self.inv_volume)
         own = self.own_cell(x)
         i0, fr = self.stencil_base(x, -1)
         for c in range(8):
             J, wgt = self.corner_cell(i0, fr, own, c)
-            self._add(self.eps_s, J, -vol * wgt * inv_v, plain)
-        own_n = self.own_cell(xn)
-        i0n, frn = self.stencil_base(xn, -1)
-        for c in range(8):
-            J, wgt = self.corner_cell(i0n, frn, own_n, c)
             self._add(self.eps_s, J, vol * wgt * inv_v, plain)
+
+    @ti.kernel
+    def _change_volume(self, idx: ti.types.ndarray(dtype=ti.i32, ndim=1), k: ti.i32, sign: ti.f64):
+        ti.loop_config(serialize=True)
+        for j in range(k):
+            p = idx[j]
+            self._add_volume_at(sign * self.parcel_volume(p), self.pc.x[p], True)
+
+    def change_volume(self, added, removed):
+        """``eps_s`` with the parcels ``added`` (an int32 index array) deposited and those
+        ``removed`` taken out, at their positions: what the solids flow changed since the
+        close-pack projection's deposit (``ClosePackProjection.project_after_flow``).
+        ``pred_vol`` and its moments stay as they were. One thread, in index order, so that
+        a run repeats."""
+        for idx, sign in ((removed, -1.0), (added, 1.0)):
+            if len(idx):
+                self._change_volume(idx, len(idx), sign)
 
     @ti.kernel
     def _clear_predicted(self):

@@ -318,7 +318,7 @@ class Model:
                 # dipleg into a dense bed) overpack their cell until the next correction: the
                 # close-pack projection places them now, as it placed the others
                 with phase(t, "packing_project"):
-                    projection.project()
+                    projection.project_after_flow(fl)
         # the implicit correction (and a projection after the solids flow) leaves the deposit
         # at the parcels' final positions (withdrawn ones still counted: the peak errs high);
         # the explicit one has none of its own. The gas is final (the effects write no velocity)

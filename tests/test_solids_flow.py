@@ -253,3 +253,36 @@ def test_dem_particles_fed_and_withdrawn_keep_the_ledger_unique_ids_and_their_vo
     assert int(eng.next_id[None]) > int(eng.pid.to_numpy()[:n].max())
     assert np.array_equal(eng.r.to_numpy()[:n], st["parcels/scalar_dem_r"][:n])
     _restart_taichi()
+
+
+def test_projection_after_the_flow_starts_from_the_parcels_it_placed_and_took():
+    """Fed from the side, drawn at 0.5 kg/s from the other side at z = 0.3 m, and its 60 um
+    sand blown at 1.5 m/s to a cyclone return at z = 0.15 m: after each step in which the flow fed or
+    returned parcels, the solids fraction the close-pack projection leaves (the last
+    projection's, changed by the parcels the flow placed and took: ``project_after_flow``)
+    is a fresh deposit of every parcel in the vessel, the withdrawn ones out, to 1e-12 of
+    its peak, in steps that fed, returned and withdrew alike."""
+    U = 1.5
+    ret = SolidsOutlet("cyclone", PatchLocation(2, 1, (LX / 2, LY / 2, LZ), "all"), mode="cyclone_return",
+                       return_to=(LX / 2, LY / 2, 0.15))
+    draw = SolidsOutlet("draw", PatchLocation(0, 1, (LX, 0.05, 0.3), "rect", half_widths=(0.04, 0.04)),
+                        mode="mass_flow", mass_flow_kg_s=0.5)
+    sc = flow_scene(U, 60e-6, solids_inlets=(side_feed(1.0),), solids_outlets=(ret, draw))
+    m = Model(sc)
+    m.initialize()
+    seen = {"fed": 0, "returned": 0, "withdrawn": 0, "checked": 0}
+
+    def check(mm, r):
+        fl = mm.last_flow
+        if fl is None or not (fl.injected_n or fl.returned_n):
+            return
+        carried = mm.interphase.eps_s.to_numpy()
+        mm.interphase.deposit_volume()                # every live parcel where it is
+        fresh = mm.interphase.eps_s.to_numpy()
+        np.testing.assert_allclose(carried, fresh, rtol=0.0, atol=1e-12 * fresh.max())
+        seen["checked"] += 1
+        seen["fed"] += fl.injected_n > 0
+        seen["returned"] += fl.returned_n > 0
+        seen["withdrawn"] += fl.withdrawn_n > 0
+    run(m, 1.0, on_step=check)
+    assert min(seen.values()) >= 3, seen

@@ -167,11 +167,14 @@ class SolidsFlow:
         if self.returns or self.withdrawals:
             cell = self._cells()     # one read of the parcels' cells a step
         if self.returns:
-            out.returned_kg, out.returned_n = self._return(cell)
+            out.returned_kg, out.returned_n = self._return(cell, out.placed)
         if self.withdrawals:
-            out.withdrawn_kg, out.withdrawn_n = self._withdraw(cell, t + dt, dt)
+            out.withdrawn_kg, out.withdrawn_n = self._withdraw(cell, t + dt, dt, out.taken)
         for port in self.inlets:
+            first = self.pc.n
             kg, n, hin = self._inject(port, t + dt, dt)
+            if n:
+                out.placed.append(np.arange(first, first + n, dtype=np.int32))
             out.injected_kg += kg
             out.injected_n += n
             out.injected.append(hin)
@@ -217,7 +220,7 @@ class SolidsFlow:
             self._masses_kernel(idx, out, len(idx))
         return out[:len(idx)]
 
-    def _return(self, cell):
+    def _return(self, cell, placed):
         left = np.flatnonzero(cell <= -2)
         if len(left) == 0:
             return 0.0, 0
@@ -239,6 +242,7 @@ class SolidsFlow:
             sel = port_of == k
             x[sel] = np.asarray(port.spec.return_to) + (self.rng.random((sel.sum(), 3)) - 0.5) * 0.2 * self.h
         self._revive(idx.astype(np.int32), x)
+        placed.append(idx.astype(np.int32))
         return kg, len(idx)
 
     @ti.kernel
@@ -259,7 +263,7 @@ class SolidsFlow:
         for j in range(k):
             self.pc.cell[idx[j]] = -1
 
-    def _withdraw(self, cell, t, dt):
+    def _withdraw(self, cell, t, dt, taken):
         total_kg, total_n = 0.0, 0
         inventory = None
         for port in self.withdrawals:
@@ -294,6 +298,7 @@ class SolidsFlow:
             idx = cand[take].astype(np.int32)
             if len(idx):
                 self._remove_kernel(np.ascontiguousarray(idx), len(idx))
+                taken.append(idx)
                 cell[idx] = -1
             total_kg += kg
             total_n += len(idx)
@@ -392,3 +397,18 @@ class StepFlow:
 
     def __post_init__(self):
         self.injected = []           # per inlet (mass kg, heat capacity J/(kg K), temperature K, composition)
+        # the parcels this step's flow put in the vessel (fed, returned) and took out
+        # (withdrawn), as index arrays: what changed of the solids fraction since the
+        # close-pack projection (``ClosePackProjection.project_after_flow``)
+        self.placed = []
+        self.taken = []
+
+    def placed_index(self):
+        return _joined(self.placed)
+
+    def taken_index(self):
+        return _joined(self.taken)
+
+
+def _joined(parts):
+    return np.ascontiguousarray(np.concatenate(parts) if parts else np.zeros(0, np.int32), np.int32)

@@ -166,19 +166,31 @@ class ClosePackProjection:
                 pc.x[p] = xn
                 pc.cell[p] = pc.cell_of(xn)
 
-    def project(self):
+    def project(self, deposit: bool = True):
         """Rounds of descent until no gas cell is more than TRIGGER above close pack (at most
         ROUNDS); leaves the interphase's solids fraction ``eps_s`` at the parcels' final
         positions (one deposit of every parcel, then each round's moved parcels carry their
-        share; ``pred_vol`` and its moments stay those of the positions before the rounds)."""
+        share; ``pred_vol`` and its moments stay those of the positions before the rounds).
+        ``deposit`` False: ``eps_s`` is already that of the parcels' positions."""
         rounds = 0
-        self.ip.deposit_volume()
+        if deposit:
+            self.ip.deposit_volume()
         while rounds < ROUNDS and self._excess() > self.eps_cp + TRIGGER:
             self.ip.scatter_passes(self._descend, self.pc.n)
             rounds += 1
         self.last_rounds = rounds
         self.rounds += rounds
         self.steps += 1
+
+    def project_after_flow(self, flow):
+        """The projection again after the solids flow (``StepFlow``) fed or returned parcels
+        (into a packed bed they overpack their cell until the next correction): the solids
+        fraction the last projection left, changed by the parcels the flow placed and took
+        (``Interphase.change_volume``), not a deposit of every parcel again (17 ms a step of
+        the FCC regenerator's 1.5e6 parcels at 10 cm, which feeds, withdraws and returns
+        parcels every step)."""
+        self.ip.change_volume(flow.placed_index(), flow.taken_index())
+        self.project(deposit=False)
 
     def load_kernels(self):
         """Load the descent's kernel now (over no parcels: nothing moves). A bed that needs
