@@ -411,17 +411,13 @@ class Interphase(Interpolation):
     @ti.func
     def _deposit_volume_one(self, p, _slot, plain: ti.template(), _arg):
         pc = self.pc
-        inv_v = ti.static(self.inv_volume)
         x = pc.x[p]
         vol = self.parcel_volume(p)
         own = self.own_cell(x)
         self._add(self.pred_vol, own, vol, plain)
         self._add(self.pred_vol_v, own, ti.cast(vol * ti.cast(pc.v[p], f64), f32), plain)
         self._add(self.pred_vol_x, own, ti.cast(vol * (x - self.cell_lower(own)), f32), plain)
-        i0, fr = self.stencil_base(x, -1)
-        for c in range(8):
-            J, wgt = self.corner_cell(i0, fr, own, c)
-            self._add(self.eps_s, J, vol * wgt * inv_v, plain)
+        self._add_volume_at(vol, x, plain)
 
     @ti.func
     def move_volume(self, vol, x, xn, plain: ti.template()):

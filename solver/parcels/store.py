@@ -212,7 +212,11 @@ class ParcelStore:
     @ti.func
     def cell_of(self, x):
         """Linear index of the cell holding x (clamped to the grid)."""
-        i = self.cell_index(x)
+        return self.linear_cell(self.cell_index(x))
+
+    @ti.func
+    def linear_cell(self, i):
+        """The linear index (``cell``'s: z fastest, x slowest) of the cell of index vector i."""
         return (i[0] * self.grid_shape[1] + i[1]) * self.grid_shape[2] + i[2]
 
     @ti.func
@@ -235,7 +239,7 @@ class ParcelStore:
         # vector field's element slowly on more than one thread (this push: 45 against 28 ms
         # at 1e6 parcels on 2 threads)
         self._tmp_i32[p] = qs
-        self._perm[p] = (((i[0] * self.grid_shape[1] + i[1]) * self.grid_shape[2] + i[2]) << 3) | (bits & 7)
+        self._perm[p] = (self.linear_cell(i) << 3) | (bits & 7)
 
     @ti.func
     def started_at(self, p):
@@ -249,7 +253,7 @@ class ParcelStore:
         the grid), which a kernel has at hand: most parcels start a step in the cell they
         end it in, and then the cell is not decoded from its linear index."""
         i = i_now
-        if self._perm[p] >> 3 != (i_now[0] * self.grid_shape[1] + i_now[1]) * self.grid_shape[2] + i_now[2]:
+        if self._perm[p] >> 3 != self.linear_cell(i_now):
             i = self._start_cell(p)
         return self._start_in(p, i)
 

@@ -82,7 +82,7 @@ class ClosePackProjection:
                 e = ti.max(a - self.eps_cp - TARGET, 0.0)
                 ti.atomic_max(self.peak[None], a)
             self.excess[I] = ti.cast(e, ti.f32)
-            self.near[self._linear(I)] = ti.cast(0, ti.u8)
+            self.near[self.pc.linear_cell(I)] = ti.cast(0, ti.u8)
         # each overpacked cell opens itself and its 26 neighbours (a store of the same value
         # from whichever threads: no atomics needed)
         ti.loop_config(serialize=g.serial)
@@ -91,13 +91,8 @@ class ClosePackProjection:
                 for o in ti.static(_NEIGHBOURHOOD):
                     J, inside = g.wrap_cell(I + ti.Vector(o))
                     if inside:
-                        self.near[self._linear(J)] = ti.cast(1, ti.u8)
+                        self.near[self.pc.linear_cell(J)] = ti.cast(1, ti.u8)
         return self.peak[None]
-
-    @ti.func
-    def _linear(self, I):
-        """The linear index of cell I (``ParcelStore.cell_of``'s)."""
-        return (I[0] * self.g.shape[1] + I[1]) * self.g.shape[2] + I[2]
 
     @ti.kernel
     def _descend(self, n: ti.i32, colour: ti.i32):
