@@ -10,7 +10,9 @@ pressure correction and the implicit solids packing both assemble into one.
 A CG iteration is two kernel launches (``cg_step``; ``precondition_and_direction``, the
 V-cycle inside) and the scalars of the recurrence stay on the device, so that a small grid
 is not paid for in launches; loops of a small grid run on one thread
-(``runtime.serial_loops``).
+(``runtime.serial_loops``). A system built with ``stiff_coupling`` (the implicit packing's)
+solves its cells coupled above it exactly around the V-cycle (``solver.stiff_block``): five
+launches and two small host solves an iteration, while it has such cells.
 """
 import taichi as ti
 
@@ -39,8 +41,10 @@ def _scratch(fields):
 
 @ti.data_oriented
 class FaceSystem:
-    def __init__(self, fields, max_iterations: int = 500, preconditioner: str = "mg"):
+    def __init__(self, fields, max_iterations: int = 500, preconditioner: str = "mg",
+                 stiff_coupling: float | None = None):
         from .gas.multigrid import Multigrid
+        from .stiff_block import StiffBlock
         self.f = fields
         n = fields.shape
         self.shape = tuple(n)
@@ -58,6 +62,9 @@ class FaceSystem:
         self.preconditioner = preconditioner
         self.mg = Multigrid(fields, self) if preconditioner == "mg" else None
         self.use_mg = self.mg is not None       # a plain bool for the kernels
+        # the cells coupled above ``stiff_coupling`` solved exactly inside the preconditioner
+        # (``solver.stiff_block``; the implicit packing's close-pack islands)
+        self.block = StiffBlock(self, stiff_coupling) if stiff_coupling is not None else None
         self.last_iterations = 0
         self.last_residual = 0.0
         self.last_target = 0.0
@@ -152,18 +159,48 @@ class FaceSystem:
         s = sum_cells(self.shape, self.serial, self._residual_cell, 0, self.partial)
         return s
 
-    @ti.kernel
-    def precondition_and_direction(self, first: ti.i32):
-        """z = M^-1 r; d = z + (r.z / rz) d (d = z on the first iteration); rz = r.z."""
+    @ti.func
+    def _precondition(self):
+        """z = M^-1 r: the V-cycle, or Jacobi (top-level loops)."""
         if ti.static(self.use_mg):
             self.mg.vcycle()
         else:
             ti.loop_config(serialize=self.serial)
             for I in ti.grouped(ti.ndrange(*self.shape)):
                 self.z[I] = self.r[I] / self.diag[I]
+
+    @ti.func
+    def _direction(self, first):
         self.rz_new[None] = sum_cells(self.shape, self.serial, self._dot_cell, ti.static((self.r, self.z)), self.partial)
         for_cells(self.shape, self.serial, self._direction_cell, first)
         self.rz[None] = self.rz_new[None]
+
+    @ti.kernel
+    def precondition_and_direction(self, first: ti.i32):
+        """z = M^-1 r; d = z + (r.z / rz) d (d = z on the first iteration); rz = r.z."""
+        self._precondition()
+        self._direction(first)
+
+    @ti.kernel
+    def precondition(self):
+        """z = M^-1 r alone (the stiff block's path)."""
+        self._precondition()
+
+    @ti.kernel
+    def direction(self, first: ti.i32):
+        """d = z + (r.z / rz) d (d = z on the first iteration); rz = r.z."""
+        self._direction(first)
+
+    def _precondition_and_direction(self, first: int):
+        """As ``precondition_and_direction``, with the stiff block's exact solve around the
+        V-cycle where the system has one (``solver.stiff_block``)."""
+        if self.block is not None and self.block.active:
+            self.block.before()
+            self.precondition()
+            self.block.after()
+            self.direction(first)
+        else:
+            self.precondition_and_direction(first)
 
     @ti.func
     def _direction_cell(self, I, first):
@@ -180,7 +217,9 @@ class FaceSystem:
         if res > target:
             if self.mg is not None:
                 self.mg.setup()
-            self.precondition_and_direction(1)
+            if self.block is not None:
+                self.block.setup()
+            self._precondition_and_direction(1)
             while it < self.max_iterations:
                 step = self.cg_step()
                 if step < 0.0:
@@ -191,7 +230,7 @@ class FaceSystem:
                     res = self.true_residual()
                     if res <= target:
                         break
-                self.precondition_and_direction(0)
+                self._precondition_and_direction(0)
         self.last_iterations = it
         self.last_residual = res
         self.last_target = target

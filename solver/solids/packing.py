@@ -18,7 +18,10 @@ overpack, at any dt, and a bed falling as a block stops at close pack. Far below
 pack D is tiny and the correction vanishes.
 
 Linearised (D from the predicted fraction ``a*``), solved by the same multigrid-preconditioned
-CG as the pressure (``solver.linear_system``), to a residual of 1e-6 of the solids volume.
+CG as the pressure (``solver.linear_system``), to a residual of 1e-6 of the solids volume,
+with the cells whose coupling exceeds 1 (``solver.stiff_block.STIFF_COUPLING``) solved
+exactly inside the preconditioner: the islands at close pack, where the couplings span six
+decades, took the V-cycle alone 40-125 iterations a step on the bench box; with the block, 1-3.
 Walls and outlets carry no correction flux.
 
 The face coupling ``c = dt D / h^2`` (the square of how many cells the correction reaches in
@@ -37,13 +40,16 @@ uncapped, -0.55 % capped at 100 (difference 0.02 +- 0.48 points, 95 %), the bed 
 13.1-15.7 Pa uncapped in every seed: the cap changes the bubbling's pressure signal, so it
 stays high until a reference (the experiment's fluctuation, or a DEM run) says which is
 right. At 1e6 parcels the cap of 100 took the sustained packing CG from 46-126 iterations
-a step to 16-25 and the step from 1437 to 798 ms (README, bench).
+a step to 16-25 and the step from 1437 to 798 ms (README, bench). Those iterations were the
+islands' (above): with the stiff block the uncapped system takes 1-3 (2026-12-24), so the
+cap's cost is gone and only its physics question is left.
 The CG starts from the predicted fraction (no correction).
 """
 import taichi as ti
 
 from ..grid import INTERIOR
 from ..linear_system import FaceSystem
+from ..stiff_block import STIFF_COUPLING
 
 f32, f64 = ti.f32, ti.f64
 
@@ -62,7 +68,7 @@ class ImplicitPacking:
         self.eps_reg = float(prm.eps_reg)
         self.rho_p = float(scene.materials[0].density_kg_m3) if scene.materials else 1000.0
         self.max_coupling = float(max_coupling)
-        self.system = FaceSystem(gas, max_iterations=200, preconditioner="mg")
+        self.system = FaceSystem(gas, max_iterations=200, preconditioner="mg", stiff_coupling=STIFF_COUPLING)
         fshape = [tuple(gas.shape[b] + (1 if b == a else 0) for b in range(3)) for a in range(3)]
         self.uc = [ti.field(f32, shape=fshape[a]) for a in range(3)]
         self.last_iterations = 0
