@@ -11,8 +11,9 @@ A CG iteration is two kernel launches (``cg_step``; ``precondition_and_direction
 V-cycle inside) and the scalars of the recurrence stay on the device, so that a small grid
 is not paid for in launches; loops of a small grid run on one thread
 (``runtime.serial_loops``). A system built with ``stiff_coupling`` (the implicit packing's)
-solves its cells coupled above it exactly around the V-cycle (``solver.stiff_block``): five
-launches and two small host solves an iteration, while it has such cells.
+solves its cells coupled above it exactly around the V-cycle (``solver.stiff_block``): while
+it has such cells, the preconditioner and the direction take five launches and two small
+host solves instead of one launch.
 """
 import taichi as ti
 
@@ -171,6 +172,7 @@ class FaceSystem:
 
     @ti.func
     def _direction(self, first):
+        """d = z + (r.z / rz) d (d = z on the first iteration); rz = r.z (top-level loops)."""
         self.rz_new[None] = sum_cells(self.shape, self.serial, self._dot_cell, ti.static((self.r, self.z)), self.partial)
         for_cells(self.shape, self.serial, self._direction_cell, first)
         self.rz[None] = self.rz_new[None]
@@ -186,19 +188,13 @@ class FaceSystem:
         """z = M^-1 r alone (the stiff block's path)."""
         self._precondition()
 
-    @ti.kernel
-    def direction(self, first: ti.i32):
-        """d = z + (r.z / rz) d (d = z on the first iteration); rz = r.z."""
-        self._direction(first)
-
     def _precondition_and_direction(self, first: int):
         """As ``precondition_and_direction``, with the stiff block's exact solve around the
         V-cycle where the system has one (``solver.stiff_block``)."""
         if self.block is not None and self.block.active:
             self.block.before()
             self.precondition()
-            self.block.after()
-            self.direction(first)
+            self.block.after_and_direction(first)
         else:
             self.precondition_and_direction(first)
 

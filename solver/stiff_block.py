@@ -69,7 +69,7 @@ class StiffBlock:
         self.slot = ti.field(i32, shape=self.shape)
         self.found = ti.field(i32, shape=cells)
         self.count = ti.field(i32, shape=())
-        self.slot.fill(-1)
+        self._slots_cleared = False               # filled with -1 at the first set-up
         self.list_serial = runtime.serial_loops(self.max_cells)
         self.cells = np.zeros(0, np.int32)        # the block's cells (linear, sorted)
         self.touched = np.zeros(0, np.int32)      # ... and every cell next to one of them
@@ -178,7 +178,10 @@ class StiffBlock:
     def setup(self):
         """The block of the system's present couplings, factorised (or none: no cell above
         the coupling, or more than ``max_cells``)."""
-        if self.cells.size:
+        if not self._slots_cleared:
+            self.slot.fill(-1)
+            self._slots_cleared = True
+        elif self.cells.size:
             self._set_slots(self.cells, 1)
         self.cells = np.zeros(0, np.int32)
         self.lu = None
@@ -270,11 +273,14 @@ class StiffBlock:
             out[k] = self.s.r[I] - self._a_times_field(I, self.s.z)
 
     @ti.kernel
-    def _add(self, cells: ti.types.ndarray(dtype=i32, ndim=1), y: ti.types.ndarray(dtype=f64, ndim=1)):
+    def _add_and_direction(self, cells: ti.types.ndarray(dtype=i32, ndim=1), y: ti.types.ndarray(dtype=f64, ndim=1),
+                           first: ti.i32):
+        """z += y on the block's cells, then the CG's new direction (one launch)."""
         ti.loop_config(serialize=self.list_serial)
         for k in range(cells.shape[0]):
             I = self._cell(cells[k])
             self.s.z[I] = self.s.z[I] + y[k]
+        self.s._direction(first)
 
     def before(self):
         """y = B^-1 r_S, and r -= A y for the V-cycle (``after`` restores r)."""
@@ -283,9 +289,9 @@ class StiffBlock:
         self.y = self.lu.solve(rs)
         self._lower_residual(self.touched, self.saved, self.y)
 
-    def after(self):
+    def after_and_direction(self, first: int):
         """With the V-cycle's z of the lowered residual: r restored, z += y, then
-        z += B^-1 (r - A z)_S."""
+        z += B^-1 (r - A z)_S, and the CG's direction from that z."""
         rs = np.empty(self.cells.size, np.float64)
         self._restore_and_add(self.touched, self.saved, self.cells, self.y, rs)
-        self._add(self.cells, self.lu.solve(rs))
+        self._add_and_direction(self.cells, self.lu.solve(rs), first)
