@@ -27,10 +27,13 @@ box at 1e6 parcels, steps 19-23; the iterations to the packing's tolerance): 5, 
 6, 3, 2 at coupling 10; the additive form ``V r + B^-1 r_S`` took 11 where the multiplicative
 took 3. The factorisation took 2.3 ms for 1 364 cells.
 
-A compact block costs far more to factorise than islands: a cube of 8 000 cells took 130 ms,
-of 19 683 cells 755 ms (symmetric mode, 2-core VM). A block of more than ``max_cells`` cells
-is therefore left out of that solve (the V-cycle alone, as before), and ``last_cells``
-reports the block's size (0 when left out or empty).
+Islands factorise cheaply (the 4e6-parcel box's sustained blocks of 9 400-12 800 cells in
+26-43 ms), a compact block does not: a cube of 8 000 cells took 130 ms, of 19 683 cells 755
+ms (symmetric mode, 2-core VM). A block of more than ``max_cells`` cells (by default 10 000
+or 5 % of the grid's cells, whichever is more: a compact block of 5 % of the 4e6 box's grid
+would cost about what 45 iterations of its CG do, no more than the islands took the V-cycle
+alone) is therefore left out of that solve (the V-cycle alone, as before), and
+``last_cells`` reports the block's size (0 when left out or empty).
 
 The host does the factorisation and the block's two solves an iteration (the block's
 vectors cross between device and host, a few thousand values); the device does everything
@@ -49,21 +52,25 @@ f64, i32 = ti.f64, ti.i32
 
 #: the face coupling above which a cell joins the block (see the module docstring)
 STIFF_COUPLING = 1.0
-#: the most cells a block may have; above, the solve goes without it (see the module docstring)
+#: the most cells a block may have, at least, and as a share of the grid's cells; above, the
+#: solve goes without it (see the module docstring)
 MAX_BLOCK_CELLS = 10000
+MAX_BLOCK_SHARE = 0.05
 
 
 @ti.data_oriented
 class StiffBlock:
-    def __init__(self, system, coupling: float = STIFF_COUPLING, max_cells: int = MAX_BLOCK_CELLS):
+    def __init__(self, system, coupling: float = STIFF_COUPLING, max_cells: int | None = None):
         if not coupling > 0.0:
             raise ValueError(f"StiffBlock: coupling {coupling} must be positive")
         self.s = system
         self.f = system.f
         self.shape = tuple(system.shape)
         self.coupling = float(coupling)
-        self.max_cells = int(max_cells)
         cells = int(np.prod(self.shape))
+        if max_cells is None:
+            max_cells = max(MAX_BLOCK_CELLS, int(MAX_BLOCK_SHARE * cells))
+        self.max_cells = int(max_cells)
         # each cell's position in the block (-1: not in it), and the cells found by a search
         # (linear indices, in the order the threads found them; sorted on the host)
         self.slot = ti.field(i32, shape=self.shape)
