@@ -230,6 +230,18 @@ def _coupling_sums(cfs):
     return total
 
 
+def _load_couplings(sy, f, scene, a, c):
+    """Couplings ``c`` of axis ``a`` into system ``sy``: zero off the interior faces, and on a
+    periodic axis faces 0 and n one face (n takes 0's value). Returns what was loaded."""
+    c = np.where(f.face_kind[a].to_numpy() == INTERIOR, c, 0.0)
+    if scene.grid.periodic[a]:
+        sl0, sln = [slice(None)] * 3, [slice(None)] * 3
+        sl0[a], sln[a] = 0, c.shape[a] - 1
+        c[tuple(sln)] = c[tuple(sl0)]
+    sy.cf[a].from_numpy(c)
+    return c
+
+
 def _random_face_system(scene, seed, f=None):
     """A FaceSystem on ``scene``'s grid (on the gas fields ``f`` where given) with random
     couplings on its interior faces and a diagonal that dominates them (the shape of the
@@ -241,14 +253,7 @@ def _random_face_system(scene, seed, f=None):
     fluid = f.fluid.to_numpy().astype(bool)
     cfs = []
     for a in range(3):
-        kind = f.face_kind[a].to_numpy()
-        c = np.where(kind == INTERIOR, rng.uniform(0.1, 10.0, kind.shape), 0.0)
-        if scene.grid.periodic[a]:            # faces 0 and n are one face
-            sl0, sln = [slice(None)] * 3, [slice(None)] * 3
-            sl0[a], sln[a] = 0, kind.shape[a] - 1
-            c[tuple(sln)] = c[tuple(sl0)]
-        sy.cf[a].from_numpy(c)
-        cfs.append(c)
+        cfs.append(_load_couplings(sy, f, scene, a, rng.uniform(0.1, 10.0, sy.cf[a].shape)))
     diag = np.where(fluid, _coupling_sums(cfs) + rng.uniform(0.01, 1.0, f.shape), 0.0)
     sy.diag.from_numpy(diag)
     return f, sy, fluid

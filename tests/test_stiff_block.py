@@ -8,10 +8,10 @@ import scipy.sparse.linalg as spla
 
 from scenes import box_scene
 from solver.gas import GasFields
-from solver.grid import INTERIOR, build_geometry
+from solver.grid import build_geometry
 from solver.linear_system import FaceSystem
 from solver.stiff_block import STIFF_COUPLING
-from test_gas import MG_GRIDS, _coupling_sums
+from test_gas import MG_GRIDS, _coupling_sums, _load_couplings
 
 
 def _island_system(scene, seed, stiff_coupling=STIFF_COUPLING, max_cells=None, islands=3, f=None):
@@ -30,21 +30,15 @@ def _island_system(scene, seed, stiff_coupling=STIFF_COUPLING, max_cells=None, i
     radii = [rng.uniform(1.5, 3.0) for _ in range(islands)]
     cfs = []
     for a in range(3):
-        kind = f.face_kind[a].to_numpy()
-        c = rng.uniform(1e-4, 1e-2, kind.shape)
+        shape = sy.cf[a].shape
+        c = rng.uniform(1e-4, 1e-2, shape)
         # a face's position: the cell centres either side of it
-        pos = np.indices(kind.shape).astype(float) + 0.5
+        pos = np.indices(shape).astype(float) + 0.5
         pos[a] -= 0.5
         for centre, radius in zip(centres, radii):
             inside = sum((pos[b] - centre[b]) ** 2 for b in range(3)) <= radius ** 2
-            c = np.where(inside, 10.0 ** rng.uniform(2.0, 7.0, kind.shape), c)
-        c = np.where(kind == INTERIOR, c, 0.0)
-        if scene.grid.periodic[a]:            # faces 0 and n are one face
-            sl0, sln = [slice(None)] * 3, [slice(None)] * 3
-            sl0[a], sln[a] = 0, kind.shape[a] - 1
-            c[tuple(sln)] = c[tuple(sl0)]
-        sy.cf[a].from_numpy(c)
-        cfs.append(c)
+            c = np.where(inside, 10.0 ** rng.uniform(2.0, 7.0, shape), c)
+        cfs.append(_load_couplings(sy, f, scene, a, c))
     sy.diag.from_numpy(np.where(fluid, 1.0 + _coupling_sums(cfs), 0.0))
     return f, sy, fluid, cfs
 
