@@ -72,23 +72,38 @@ class FaceSystem:
 
     # ------------------------------------------------------------------ operator
     @ti.func
+    def _face(self, I, a: ti.template(), side: ti.template()):
+        """The cell across the low (``side`` 0) or high (1) face of axis ``a`` from cell
+        ``I`` (wrapped on a periodic axis), the face's coupling, and whether the face is
+        interior (the coupling is 0 where it is not)."""
+        f = self.f
+        ea = ti.Vector([0, 0, 0])
+        ea[a] = 1
+        F, _ = f.wrap_face(a, I + ea * side)
+        J, _ = f.wrap_cell(I + ea * (2 * side - 1))
+        ok = f.face_kind[a][F] == INTERIOR
+        c = 0.0
+        if ok:
+            c = self.cf[a][F]
+        return J, c, ok
+
+    @ti.func
+    def _row(self, I, src: ti.template()):
+        """(A src)[I] for gas cell ``I``: the diagonal, minus the coupling times the
+        neighbour across each interior face."""
+        acc = self.diag[I] * src[I]
+        for a in ti.static(range(3)):
+            for side in ti.static(range(2)):
+                J, c, ok = self._face(I, a, side)
+                if ok:
+                    acc -= c * src[J]
+        return acc
+
+    @ti.func
     def _apply_cell(self, I, ctx: ti.template()):
         src, dst = ti.static(ctx)
-        f = self.f
-        if f.fluid[I]:
-            acc = self.diag[I] * src[I]
-            for a in ti.static(range(3)):
-                ea = ti.Vector([0, 0, 0])
-                ea[a] = 1
-                lo, _ = f.wrap_face(a, I)
-                hi, _ = f.wrap_face(a, I + ea)
-                if f.face_kind[a][lo] == INTERIOR:
-                    J, _ = f.wrap_cell(I - ea)
-                    acc -= self.cf[a][lo] * src[J]
-                if f.face_kind[a][hi] == INTERIOR:
-                    J, _ = f.wrap_cell(I + ea)
-                    acc -= self.cf[a][hi] * src[J]
-            dst[I] = acc
+        if self.f.fluid[I]:
+            dst[I] = self._row(I, src)
         else:
             dst[I] = 0.0
 

@@ -46,7 +46,6 @@ import scipy.sparse.linalg as spla
 import taichi as ti
 
 from . import runtime
-from .grid import INTERIOR
 
 f64, i32 = ti.f64, ti.i32
 
@@ -99,21 +98,6 @@ class StiffBlock:
         n1, n2 = ti.static(self.shape[1], self.shape[2])
         return ti.Vector([k // (n1 * n2), (k // n2) % n1, k % n2])
 
-    @ti.func
-    def _neighbour(self, I, a: ti.template(), side: ti.template()):
-        """The cell across the low (``side`` 0) or high (1) face of axis ``a`` from gas cell
-        ``I``, that face's coupling, and whether the face is interior (as ``FaceSystem``)."""
-        f = self.f
-        ea = ti.Vector([0, 0, 0])
-        ea[a] = 1
-        F, _ = f.wrap_face(a, I + ea * side)
-        J, _ = f.wrap_cell(I + ea * (2 * side - 1))
-        ok = f.face_kind[a][F] == INTERIOR
-        c = 0.0
-        if ok:
-            c = self.s.cf[a][F]
-        return J, c, ok
-
     @ti.kernel
     def _find_stiff(self, thr: f64):
         self.count[None] = 0
@@ -122,7 +106,7 @@ class StiffBlock:
                 stiff = False
                 for a in ti.static(range(3)):
                     for side in ti.static(range(2)):
-                        _, c, ok = self._neighbour(I, a, side)
+                        _, c, ok = self.s._face(I, a, side)
                         if ok and c > thr:
                             stiff = True
                 if stiff:
@@ -137,7 +121,7 @@ class StiffBlock:
                 near = self.slot[I] >= 0
                 for a in ti.static(range(3)):
                     for side in ti.static(range(2)):
-                        J, _, ok = self._neighbour(I, a, side)
+                        J, _, ok = self.s._face(I, a, side)
                         if ok:
                             if self.slot[J] >= 0:
                                 near = True
@@ -168,7 +152,7 @@ class StiffBlock:
             diag[k] = self.s.diag[I]
             for a in ti.static(range(3)):
                 for side in ti.static(range(2)):
-                    J, cf, ok = self._neighbour(I, a, side)
+                    J, cf, ok = self.s._face(I, a, side)
                     j = -1
                     if ok:
                         j = self.slot[J]
@@ -225,22 +209,11 @@ class StiffBlock:
             acc = self.s.diag[I] * y[k]
         for a in ti.static(range(3)):
             for side in ti.static(range(2)):
-                J, c, ok = self._neighbour(I, a, side)
+                J, c, ok = self.s._face(I, a, side)
                 if ok:
                     j = self.slot[J]
                     if j >= 0:
                         acc -= c * y[j]
-        return acc
-
-    @ti.func
-    def _a_times_field(self, I, z: ti.template()):
-        """(A z)[I] for a field ``z`` on the grid (gas cell ``I``)."""
-        acc = self.s.diag[I] * z[I]
-        for a in ti.static(range(3)):
-            for side in ti.static(range(2)):
-                J, c, ok = self._neighbour(I, a, side)
-                if ok:
-                    acc -= c * z[J]
         return acc
 
     @ti.kernel
@@ -277,7 +250,7 @@ class StiffBlock:
         ti.loop_config(serialize=self.list_serial)
         for k in range(cells.shape[0]):
             I = self._cell(cells[k])
-            out[k] = self.s.r[I] - self._a_times_field(I, self.s.z)
+            out[k] = self.s.r[I] - self.s._row(I, self.s.z)
 
     @ti.kernel
     def _add_and_direction(self, cells: ti.types.ndarray(dtype=i32, ndim=1), y: ti.types.ndarray(dtype=f64, ndim=1),
