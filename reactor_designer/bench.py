@@ -6,8 +6,10 @@ blown through the whole bottom at 3 u_mf (0.57 m/s; u_mf 0.19 m/s, Wen & Yu) and
 outlet on top. The box is sized so that there are about 10 parcels per cell of the grid
 (n_cells = N / 10). ``plant=`` runs a plant's geometry and physics instead, with
 ``numerics.n_parcels`` set to each N; ``compare_effects=True`` (with a plant) runs each N
-twice, cold flow (``physics.effects: []``) and with ``species`` and ``heat_transfer``, so that
-the table shows what the heat and species effects cost per parcel-step.
+twice, cold flow (``physics.effects: []``) and with the plant's own effects (the FCC
+regenerator's species, heat transfer and coke burn; ``species`` and ``heat_transfer`` for a
+cold-flow plant: ``compared_effects``), so that the table shows what they cost per
+parcel-step.
 
 Timing: ``warmup`` steps first (kernel compilation, the bed starting to move), then
 ``repeats`` timings of ``steps`` whole steps each (``model.step`` + ``model.stable_dt``),
@@ -70,8 +72,16 @@ def bubbling_box_scene(n_parcels: int, parcels_per_cell: float = 10.0, pressure_
                           pressure_tolerance=pressure_tolerance, seed=seed))
 
 
-#: the effects ``compare_effects`` sets against cold flow
+#: the effects ``compare_effects`` sets against cold flow for a plant that has none
 HEAT_AND_SPECIES = ("species", "heat_transfer")
+
+
+def compared_effects(plant, overrides=None) -> tuple[str, ...]:
+    """The effects ``compare_effects`` times against cold flow: the plant's own
+    ``physics.effects`` (with ``overrides``), or ``HEAT_AND_SPECIES`` where it has none."""
+    from .templates import load_plant
+    own = tuple(load_plant(plant, dict(overrides or {})).physics.effects)
+    return own or HEAT_AND_SPECIES
 
 
 def _plant_scene(plant, n_parcels, effects=None, overrides=None, model=None):
@@ -200,9 +210,11 @@ def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20,
         from solver.memory import device_memory_GB
         memory = device_memory_GB(int(1.2 * max(parcels)) + 16, int(max(parcels) / 5))
     solver.runtime.init(arch, threads=threads, device_memory_GB=memory)
-    variants = ((), HEAT_AND_SPECIES) if compare_effects else (None,)
     rows = []
     for n in parcels:
+        # the plant's effects as it is read at this size (its values are checked with it)
+        variants = (((), compared_effects(plant, dict(overrides or {}, **{"numerics.n_parcels": int(n)})))
+                    if compare_effects else (None,))
         for effects in variants:
             row = bench_one(int(n), steps, warmup, repeats, plant, pressure_tolerance, effects, overrides, model)
             row.update(model=model, arch=arch, threads=threads)
@@ -221,7 +233,7 @@ def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20,
                 echo(format_phases(row))
         if compare_effects and echo:
             cold, hot = rows[-2]["ns_per_parcel_step"], rows[-1]["ns_per_parcel_step"]
-            echo(f"  heat+species / cold flow: {hot / cold:.2f} x the cost per parcel-step")
+            echo(f"  {rows[-1]['effects']} / cold flow: {hot / cold:.2f} x the cost per parcel-step")
     if echo:
         expo = scaling_exponent(rows)
         if expo is not None:

@@ -80,3 +80,23 @@ def test_bench_model_dem_needs_a_plant_with_a_dem_section():
     assert r.exit_code == 1 and "--model dem: needs --plant" in r.output
     r = CliRunner().invoke(cli.app, ["bench", "--model", "dem", "--plant", "demo", "--parcels", "2000"])
     assert r.exit_code == 1 and "physics" in r.output and "Traceback" not in r.output
+
+
+def test_compare_effects_times_the_plants_own_effects_against_cold_flow():
+    """``--compare-effects`` sets cold flow against the plant's own effects: for the FCC
+    regenerator those its template lists (species, heat transfer and the coke burn: the
+    issue's "heat + species + coke"), for a cold-flow plant species and heat transfer."""
+    from pathlib import Path
+
+    import yaml
+
+    from reactor_designer.bench import compared_effects
+    template = Path(__file__).resolve().parents[1] / "templates" / "fcc_regenerator.yaml"
+    listed = tuple(yaml.safe_load(template.read_text())["physics"]["effects"])
+    assert "coke_combustion" in listed
+    assert compared_effects("fcc_regenerator_industrial") == listed
+    # read as the bench runs it: at its fine cells with the size's parcels (the plant's default
+    # 5000 parcels would be refused in 10 cm cells)
+    fine = {"numerics.cell_size": "10 cm", "numerics.n_parcels": 1500000}
+    assert compared_effects("fcc_regenerator_industrial", fine) == listed
+    assert compared_effects("demo") == ("species", "heat_transfer")

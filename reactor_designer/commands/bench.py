@@ -23,7 +23,7 @@ def register(app):
         arch: str = typer.Option("cpu", "--arch", help="cpu or gpu."),
         tolerance: float = typer.Option(1e-8, "--pressure-tolerance", help="Relative tolerance of the pressure solve (box case)."),
         compare_effects: bool = typer.Option(False, "--compare-effects",
-                                             help="With --plant: each size cold flow and with species + heat_transfer."),
+                                             help="With --plant: each size cold flow and with the plant's effects (species + heat_transfer for a cold-flow plant)."),
         sets: Optional[List[str]] = typer.Option(None, "--set", help="With --plant: override KEY=VALUE (repeatable), as for run."),
         floor: bool = typer.Option(True, "--floor/--no-floor",
                                    help="Also time the floor (solver.floor) at each row's parcels per cell."),
