@@ -233,12 +233,25 @@ def bench(parcels=(100_000,), model: str = "mppic", plant=None, steps: int = 20,
                 echo(format_phases(row))
         if compare_effects and echo:
             cold, hot = rows[-2]["ns_per_parcel_step"], rows[-1]["ns_per_parcel_step"]
-            echo(f"  {rows[-1]['effects']} / cold flow: {hot / cold:.2f} x the cost per parcel-step")
+            share = rows[-1]["phase_shares"].get("effects", 0.0)
+            echo(f"  {rows[-1]['effects']} / cold flow: {hot / cold:.2f} x the cost per parcel-step; "
+                 f"the effects phase {100 * share:.1f} % of the hot step: {effects_cost_ratio(rows[-1]):.2f} x "
+                 "by its own time")
     if echo:
         expo = scaling_exponent(rows)
         if expo is not None:
             echo(f"  scaling exponent (log cost of a step vs log parcels, {len(rows)} rows): {expo:.3f}")
     return rows
+
+
+def effects_cost_ratio(row) -> float:
+    """The cost of a step with its effects over the same step without them, from the row's
+    own phase shares: ``1 / (1 - effects share)``. The two timings of ``compare_effects`` run
+    one after the other, minutes apart, and a VM's speed can swing more than the effects cost
+    between them (the FCC at 10 cm: whole-step ratios 0.78-1.28 while the effects phase was
+    18-20 % of the hot step); the share is timed within the hot row's own steps."""
+    share = float(row["phase_shares"].get("effects", 0.0))
+    return 1.0 / (1.0 - share) if share < 1.0 else float("inf")
 
 
 def scaling_exponent(rows) -> float | None:

@@ -100,3 +100,14 @@ def test_compare_effects_times_the_plants_own_effects_against_cold_flow():
     fine = {"numerics.cell_size": "10 cm", "numerics.n_parcels": 1500000}
     assert compared_effects("fcc_regenerator_industrial", fine) == listed
     assert compared_effects("demo") == ("species", "heat_transfer")
+
+
+def test_effects_cost_ratio_is_the_hot_step_over_the_step_without_its_effects():
+    """A step of 10 ms whose effects phase took 2 ms costs 10 / 8 = 1.25 x the same step
+    without them (its phase shares: the effects 0.2 of the step)."""
+    from reactor_designer.bench import effects_cost_ratio
+    seconds = {"pressure_solve": 3e-3, "parcel_push": 5e-3, "effects": 2e-3}
+    total = sum(seconds.values())
+    row = {"phase_shares": {k: v / total for k, v in seconds.items()}}
+    assert effects_cost_ratio(row) == pytest.approx(total / (total - seconds["effects"]), rel=1e-12)
+    assert effects_cost_ratio({"phase_shares": {"pressure_solve": 1.0}}) == 1.0
