@@ -263,7 +263,7 @@ class StiffBlock:
         self.s._direction(first)
 
     def before(self):
-        """y = B^-1 r_S, and r -= A y for the V-cycle (``after`` restores r)."""
+        """y = B^-1 r_S, and r -= A y for the V-cycle (``after_and_direction`` restores r)."""
         rs = np.empty(self.cells.size, np.float64)
         self._gather_residual(self.cells, rs)
         self.y = self.lu.solve(rs)
