@@ -100,6 +100,12 @@ class Interphase(Interpolation):
         # the implicit drag sums, cell-centred (trilinear), averaged to the faces in _finish_cells
         self.k_cell = ti.field(f64, shape=n)
         self.k_us_cell = ti.Vector.field(3, f64, shape=n)
+        # the solids fraction where the packing correction leaves the parcels, which it
+        # deposits as it moves them (``PackingCorrection.correct``), for the close-pack
+        # projection: in ``k_cell``, which nothing reads between ``_finish_cells`` and the
+        # next ``deposit`` (no memory of its own; a field of its own took the FCC regenerator
+        # past 1 kB a cell)
+        self.corrected_fraction = self.k_cell
         # row a: the mean of face_data over the two faces of axis a of each cell, which the
         # parcels interpolate (trilinear from the cell centres): gas velocity, pressure
         # gradient and, only for a model that applies it (Snider's explicit stress), the solid
@@ -434,12 +440,17 @@ class Interphase(Interpolation):
     def _add_volume_at(self, vol, x, plain: ti.template()):
         """A parcel volume ``vol`` (negative: taken out) at x into ``eps_s``: its trilinear
         share, as ``deposit_volume`` makes it."""
+        self.add_volume_into(self.eps_s, vol, x, plain)
+
+    @ti.func
+    def add_volume_into(self, fld: ti.template(), vol, x, plain: ti.template()):
+        """``_add_volume_at`` into the cell field ``fld`` (f64) instead of ``eps_s``."""
         inv_v = ti.static(self.inv_volume)
         own = self.own_cell(x)
         i0, fr = self.stencil_base(x, -1)
         for c in range(8):
             J, wgt = self.corner_cell(i0, fr, own, c)
-            self._add(self.eps_s, J, vol * wgt * inv_v, plain)
+            self._add(fld, J, vol * wgt * inv_v, plain)
 
     @ti.kernel
     def _change_volume(self, idx: ti.types.ndarray(dtype=ti.i32, ndim=1), k: ti.i32, sign: ti.f64):
@@ -473,7 +484,43 @@ class Interphase(Interpolation):
 
     def deposit_volume(self):
         """Solids fraction of the parcels where they are now (the predicted state, for the
-        packing projection), with its per-cell volume, momentum and volume-weighted position
-        (``pred_vol``, ``pred_vol_v``, ``pred_vol_x``)."""
+        packing correction), with its per-cell volume, momentum and volume-weighted position
+        (``pred_vol``, ``pred_vol_v``, ``pred_vol_x``, which only the correction reads)."""
         self._clear_predicted()
         self.scatter_passes(self._deposit_volume, self.pc.n)
+
+    @ti.kernel
+    def clear_corrected_fraction(self):
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.eps_s.shape)):
+            self.corrected_fraction[I] = 0.0
+
+    @ti.kernel
+    def take_corrected_fraction(self):
+        """``eps_s`` becomes the fraction the packing correction deposited as it left the
+        parcels (``corrected_fraction``): the same as ``deposit_fraction`` after it, but for
+        the order of the adds (rounding)."""
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.eps_s.shape)):
+            self.eps_s[I] = self.corrected_fraction[I]
+
+    @ti.func
+    def _deposit_fraction_one(self, p, _slot, plain: ti.template(), _arg):
+        self._add_volume_at(self.parcel_volume(p), self.pc.x[p], plain)
+
+    @ti.kernel
+    def _clear_fraction(self):
+        ti.loop_config(serialize=self.g.serial)
+        for I in ti.grouped(ti.ndrange(*self.eps_s.shape)):
+            self.eps_s[I] = 0.0
+
+    @ti.kernel
+    def _deposit_fraction(self, n: ti.i32, colour: ti.i32):
+        self.scatter(n, self._deposit_fraction_one, 0, 0.0, colour)
+
+    def deposit_fraction(self):
+        """``eps_s`` alone of ``deposit_volume`` (the same adds in the same order), the
+        predicted state's per-cell moments left as they were: for the close-pack projection
+        and the diagnostics, which read no moment."""
+        self._clear_fraction()
+        self.scatter_passes(self._deposit_fraction, self.pc.n)

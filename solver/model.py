@@ -232,7 +232,7 @@ class Model:
 
     def _peak_now(self) -> float:
         """The largest gas-cell solids fraction of the parcels as they are now."""
-        self.interphase.deposit_volume()
+        self.interphase.deposit_fraction()
         self._fraction_stale = False
         return self._scan()[0]
 
@@ -323,7 +323,7 @@ class Model:
         # at the parcels' final positions (withdrawn ones still counted: the peak errs high);
         # the explicit one has none of its own. The gas is final (the effects write no velocity)
         if getattr(self.solids, "packing", None) is None:
-            self.interphase.deposit_volume()
+            self.interphase.deposit_fraction()
         peak, vmax, bad_gas = self._scan()
         if self.effects:
             with phase(t, "effects"):
@@ -448,7 +448,7 @@ class Model:
         The step's own deposits describe the state before the push (start of the step) and
         the predicted state before the correction; diagnostics read this one."""
         if self._fraction_stale:
-            self.interphase.deposit_volume()
+            self.interphase.deposit_fraction()
             self._fraction_stale = False
         return self.interphase.eps_s.to_numpy()
 

@@ -14,6 +14,10 @@ DT = 5e-4
 
 @pytest.fixture(scope="module")
 def overpacked():
+    return _squeezed()
+
+
+def _squeezed():
     """A bubbling box under the slab partition (two blocks: the plain adds and the one-thread
     pass both run), its bed's lower half squeezed to 0.7 of its height: overpacked."""
     m = model_in_two_blocks(bubbling_box_scene(8000, parcels_per_cell=4.0))
@@ -61,3 +65,31 @@ def test_projection_rounds_leave_the_deposit_of_where_the_parcels_end(overpacked
     h = m.scene.grid.cell_size[2]
     far = x0[:, 2] > z_bed_top - h
     assert far.any() and not moved[far].any()
+
+
+def test_the_correction_deposits_the_fraction_where_it_leaves_the_parcels():
+    """The packing correction deposits each parcel's volume where it leaves it, for the
+    projection (``PackingCorrection.correct``): that is the deposit of every parcel after it,
+    to rounding, including the parcels it moved, the ones the one-thread pass ran and none
+    that left through the outlet."""
+    m = _squeezed()
+    ip, pc, s = m.interphase, m.parcels, m.solids
+    # the correction's own steps, up to the projection
+    ip.deposit_volume()
+    predicted = ip.eps_s.to_numpy().copy()
+    x0 = pc.x.to_numpy()[: pc.n].copy()
+    s.packing.solve(DT)
+    s.reaction.reset()
+    ip.clear_corrected_fraction()
+    ip.scatter_passes(s._correct, pc.n, DT)
+    ip.take_corrected_fraction()
+    carried = ip.eps_s.to_numpy().copy()
+    live = pc.cell.to_numpy()[: pc.n] >= 0
+    moved = np.abs(pc.x.to_numpy()[: pc.n] - x0).max(axis=1) > 0
+    assert moved[live].sum() > pc.n // 10               # the overpacked bed was corrected
+    ip.deposit_fraction()                               # every live parcel, where it is
+    fresh = ip.eps_s.to_numpy()
+    np.testing.assert_allclose(carried, fresh, rtol=0, atol=1e-12 * fresh.max())
+    assert np.abs(fresh - predicted).max() > 1e-3       # not the predicted state's
+    cell_volume = float(np.prod(m.scene.grid.cell_size))
+    assert carried.sum() * cell_volume == pytest.approx(_volumes(pc)[live].sum(), rel=1e-12)

@@ -164,12 +164,13 @@ class ClosePackProjection:
     def project(self, deposit: bool = True):
         """Rounds of descent until no gas cell is more than TRIGGER above close pack (at most
         ROUNDS); leaves the interphase's solids fraction ``eps_s`` at the parcels' final
-        positions (one deposit of every parcel, then each round's moved parcels carry their
-        share; ``pred_vol`` and its moments stay those of the positions before the rounds).
+        positions (one deposit of every parcel, ``Interphase.deposit_fraction``, then each
+        round's moved parcels carry their share; ``pred_vol`` and its moments stay the
+        predicted state's, which only the packing correction reads).
         ``deposit`` False: ``eps_s`` is already that of the parcels' positions."""
         rounds = 0
         if deposit:
-            self.ip.deposit_volume()
+            self.ip.deposit_fraction()
         while rounds < ROUNDS and self._excess() > self.eps_cp + TRIGGER:
             self.ip.scatter_passes(self._descend, self.pc.n)
             rounds += 1

@@ -103,8 +103,12 @@ class PackingCorrection:
         # at most one face crossed per axis (the wall and outlet logic's premise)
         for a in ti.static(range(3)):
             dx[a] = ti.min(ti.max(dx[a], -0.9 * self.g.h[a]), 0.9 * self.g.h[a])
+        gone = 0
+        x_end = x
         if dx.norm() > 0.0:
             xw, vw, left = self._move_with_walls(x, x + dx, vn)
+            gone = left
+            x_end = xw
             if left == 0:
                 m_p = self._mass(p)
                 self.reaction.owe_stops(own, v, vn, m_p, slot, plain)
@@ -116,6 +120,11 @@ class PackingCorrection:
                 pc.acc[p], pc.scratch_v[p] = self._predicted_acc(pc.acc[p], pc.scratch_v[p],
                                                                  (ti.cast(vw, f32) - v) * inv_dt)
                 pc.add_start_bits(p, self._reflected_bits(0, vn, vw))
+        if gone == 0:
+            # the solids fraction where the parcel ends, for the close-pack projection (a
+            # deposit of every parcel after this kernel saved: ``correct``); within 0.9 of a
+            # cell of x, so inside the scatter's margin of one slab
+            ip.add_volume_into(ip.corrected_fraction, ip.parcel_volume(p), x_end, plain)
 
     @ti.func
     def _reflected_bits(self, bits, v_before, v_after):
@@ -245,9 +254,13 @@ class PackingCorrection:
             self.packing.solve(dt)
         with phase(self.phase_timer, "packing_correct"):
             self.reaction.reset()
+            self.ip.clear_corrected_fraction()
             self.ip.scatter_passes(self._correct, self.pc.n, dt)
         with phase(self.phase_timer, "packing_project"):
-            self.projection.project()
+            # the fraction the correction deposited where it left the parcels, not a
+            # deposit of every parcel again (15 ms a step of the 1e6-parcel bench box)
+            self.ip.take_corrected_fraction()
+            self.projection.project(deposit=False)
             self.ip.scatter_passes(self._keep_realised_velocity, self.pc.n, dt)
         with phase(self.phase_timer, "packing_correct"):
             self.reaction.hand_out(self.pc, dt)
