@@ -258,9 +258,7 @@ class Interphase(Interpolation):
 
     @ti.func
     def _deposit_one(self, p, _slot, plain: ti.template(), dt):
-        g = self.g
         pc = self.pc
-        inv_v = ti.static(self.inv_volume)
         x = pc.x[p]
         v = ti.cast(pc.v[p], f64)
         d = ti.cast(pc.d[p], f64)
@@ -272,9 +270,24 @@ class Interphase(Interpolation):
         k = vol * ti.cast(pc.rho[p], f64) * D / (1.0 + dt * D)
         us = v + dt * ti.cast(pc.acc[p], f64)
         own = self.own_cell(x)
+        if self.g.deep[own] == 1:
+            self._deposit_corners(x, own, vol, k, us, v, plain, False)
+        else:
+            self._deposit_corners(x, own, vol, k, us, v, plain, True)
+        self._add(self.s_vol, own, vol, plain)
+        self._add(self.s_vol_v, own, vol * v, plain)
+        self._add(self.s_vol_v2, own, vol * v * v, plain)
+        self._add(self.s_wd2, own, w * d * d, plain)
+        self._add(self.s_wd3, own, w * d * d * d, plain)
+        self._add(self.count, own, 1, plain)
+
+    @ti.func
+    def _deposit_corners(self, x, own, vol, k, us, v, plain: ti.template(), fold: ti.template()):
+        """The stencil part of ``_deposit_one`` (``fold``: ``Interpolation.corner``)."""
+        inv_v = ti.static(self.inv_volume)
         i0, fr = self.stencil_base(x, -1)
         for c in range(8):
-            J, wgt = self.corner_cell(i0, fr, own, c)
+            J, wgt = self.corner(i0, fr, own, c, fold)
             self._add(self.eps_s, J, vol * wgt * inv_v, plain)
             # the drag sums with the same weights; each face takes the mean of its
             # two cells', the transpose of how the parcel reads the faces
@@ -282,12 +295,6 @@ class Interphase(Interpolation):
             self._add(self.k_us_cell, J, k * wgt * inv_v * us, plain)
             if ti.static(self.mean_velocity_field):
                 self._add(self.vol_v, J, vol * wgt * inv_v * v, plain)
-        self._add(self.s_vol, own, vol, plain)
-        self._add(self.s_vol_v, own, vol * v, plain)
-        self._add(self.s_vol_v2, own, vol * v * v, plain)
-        self._add(self.s_wd2, own, w * d * d, plain)
-        self._add(self.s_wd3, own, w * d * d * d, plain)
-        self._add(self.count, own, 1, plain)
 
     @ti.kernel
     def _deposit(self, n: ti.i32, dt: ti.f64, colour: ti.i32):
@@ -445,11 +452,19 @@ class Interphase(Interpolation):
     @ti.func
     def add_volume_into(self, fld: ti.template(), vol, x, plain: ti.template()):
         """``_add_volume_at`` into the cell field ``fld`` (f64) instead of ``eps_s``."""
-        inv_v = ti.static(self.inv_volume)
         own = self.own_cell(x)
+        if self.g.deep[own] == 1:
+            self._add_volume_corners(fld, vol, x, own, plain, False)
+        else:
+            self._add_volume_corners(fld, vol, x, own, plain, True)
+
+    @ti.func
+    def _add_volume_corners(self, fld: ti.template(), vol, x, own, plain: ti.template(),
+                            fold: ti.template()):
+        inv_v = ti.static(self.inv_volume)
         i0, fr = self.stencil_base(x, -1)
         for c in range(8):
-            J, wgt = self.corner_cell(i0, fr, own, c)
+            J, wgt = self.corner(i0, fr, own, c, fold)
             self._add(fld, J, vol * wgt * inv_v, plain)
 
     @ti.kernel

@@ -12,7 +12,15 @@ fields and inherits these functions) and by every solids model's push.
   the three axes' at once (the packing correction velocity, whose divergence within a cell
   is then the grid's).
 * In a deep cell (``GasFields.deep``: the cell and its 26 neighbours are gas, none across
-  a periodic face) no corner can fold, and the corners are indexed unchecked.
+  a periodic face) no corner can fold, and the corners are indexed unchecked. The hot
+  stencils (``interp_cell``, ``interp_faces``, ``interp_face_vector``, and the deposits'
+  ``Interphase._deposit_corners`` and ``_add_volume_corners``) test the depth once and run
+  a loop compiled for each case (``corner``'s ``fold``), so the deep loop has no branch at
+  all: at 1e6 parcels the packing correction went from 90 / 92 to 74 / 71 ms a step and the
+  deposit from 35 / 41 to 29 / 24 ms, the push unchanged (two alternating pairs, kernel
+  profiler, 2026-12-25, README "Solver"). Each copy contracts its multiply-adds in its
+  own way: the two paths agree to a few ulps, not bit for bit. ``corner_cell`` (and
+  ``face_fold``) still test the depth at each corner, for the stencils off the hot path.
 * ``interp_face_vector`` reads each axis's face stencil as four pairs of faces: the stencil
   of axis a spans one layer of faces along a (the own cell's two faces), so each pair is the
   lower and upper face of one column across a, with one weight for both (a run-time loop
@@ -83,22 +91,46 @@ class Interpolation:
         ``i0``, ``fr`` (``stencil_base(x, -1)``); a corner outside the gas folds onto ``own``.
         In a deep cell (``GasFields.deep``: no corner can be outside) the corner is its own
         index, unchecked."""
-        g = self.g
         J, wgt = self.stencil_corner(i0, fr, c)
         K = J
-        if g.deep[own] == 0:
-            Kw, inside = g.wrap_cell(J)
-            if not inside or g.fluid[Kw] == 0:
-                Kw = own
-            K = Kw
+        if self.g.deep[own] == 0:
+            K = self._fold_cell(J, own)
         return K, wgt
 
     @ti.func
+    def corner(self, i0, fr, own, c, fold: ti.template()):
+        """``corner_cell`` with the depth test made once for the whole stencil by the caller
+        (module docstring): ``fold`` False in a deep cell, True elsewhere."""
+        J, wgt = self.stencil_corner(i0, fr, c)
+        if ti.static(fold):
+            J = self._fold_cell(J, own)
+        return J, wgt
+
+    @ti.func
+    def _fold_cell(self, J, own):
+        """Cell J of a stencil about a point of cell ``own``, or ``own`` where J is outside the
+        gas (wrapped on a periodic axis)."""
+        g = self.g
+        Kw, inside = g.wrap_cell(J)
+        if not inside or g.fluid[Kw] == 0:
+            Kw = own
+        return Kw
+
+    @ti.func
     def interp_cell(self, fld: ti.template(), x, own):
+        val = 0.0
+        if self.g.deep[own] == 1:
+            val = self._interp_cell(fld, x, own, False)
+        else:
+            val = self._interp_cell(fld, x, own, True)
+        return val
+
+    @ti.func
+    def _interp_cell(self, fld: ti.template(), x, own, fold: ti.template()):
         i0, fr = self.stencil_base(x, -1)
         val = 0.0
         for c in range(8):
-            J, wgt = self.corner_cell(i0, fr, own, c)
+            J, wgt = self.corner(i0, fr, own, c, fold)
             val += wgt * fld[J]
         return val
 
@@ -125,11 +157,21 @@ class Interpolation:
         so that the transpose is the deposit's face sums (a face takes the mean of its two
         cells'); and the gas fraction at x (f64), ``interp_cell`` of ``eps_g`` read in the
         same corner loop (the same weights: what a parcel's drag reads, in one stencil)."""
+        val = ti.Matrix.zero(f32, 3, self.face_columns)
+        eg = 0.0
+        if self.g.deep[own] == 1:
+            val, eg = self._interp_faces(x, own, False)
+        else:
+            val, eg = self._interp_faces(x, own, True)
+        return val, eg
+
+    @ti.func
+    def _interp_faces(self, x, own, fold: ti.template()):
         i0, fr = self.stencil_base(x, -1)
         val = ti.Matrix.zero(f32, 3, self.face_columns)
         eg = 0.0
         for c in range(8):
-            J, wgt = self.corner_cell(i0, fr, own, c)
+            J, wgt = self.corner(i0, fr, own, c, fold)
             val += ti.cast(wgt, f32) * self.face_at_cells[J]
             eg += wgt * self.g.eps_g[J]
         return val, eg
@@ -146,19 +188,24 @@ class Interpolation:
         """Face J of axis a (unwrapped) of a stencil about a point of cell ``own``: a face
         outside the gas folds onto the own cell's face on the same side; in a deep cell
         (``GasFields.deep``) none can be, and it is its own index, unchecked."""
+        K = J
+        if self.g.deep[own] == 0:
+            K = self._fold_face(a, J, own)
+        return K
+
+    @ti.func
+    def _fold_face(self, a: ti.template(), J, own):
+        """``face_fold`` outside a deep cell."""
         g = self.g
         ea = ti.Vector([0, 0, 0])
         ea[a] = 1
-        K = J
-        if g.deep[own] == 0:
-            Kw, inside = g.wrap_face(a, J)
-            valid = inside
-            if inside:
-                valid = g.is_fluid(Kw - ea) == 1 or g.is_fluid(Kw) == 1
-            if not valid:
-                Kw = own if J[a] <= own[a] else own + ea
-            K = Kw
-        return K
+        Kw, inside = g.wrap_face(a, J)
+        valid = inside
+        if inside:
+            valid = g.is_fluid(Kw - ea) == 1 or g.is_fluid(Kw) == 1
+        if not valid:
+            Kw = own if J[a] <= own[a] else own + ea
+        return Kw
 
     @ti.func
     def interp_face_field(self, fld: ti.template(), a: ti.template(), x, own, zero):
@@ -175,6 +222,15 @@ class Interpolation:
         """``interp_face_field`` of the three f32 face fields ``flds`` (one per axis) at x, as
         an f32 vector: each axis's stencil as four pairs of faces (module docstring), the
         stencils' fractions found once for the three."""
+        val = ti.Vector([0.0, 0.0, 0.0], dt=f32)
+        if self.g.deep[own] == 1:
+            val = self._interp_face_vector(flds, x, own, False)
+        else:
+            val = self._interp_face_vector(flds, x, own, True)
+        return val
+
+    @ti.func
+    def _interp_face_vector(self, flds: ti.template(), x, own, fold: ti.template()):
         g = self.g
         val = ti.Vector([0.0, 0.0, 0.0], dt=f32)
         i0 = ti.Vector([0, 0, 0])       # the cell-centred stencil (``stencil_base(x, -1)``)
@@ -200,6 +256,11 @@ class Interpolation:
                 J[b1] += up1
                 J[b2] += up2
                 w = (fr[b1] if up1 else 1.0 - fr[b1]) * (fr[b2] if up2 else 1.0 - fr[b2])
-                val[a] += (ti.cast(w * (1.0 - along[a]), f32) * flds[a][self.face_fold(a, J, own)]
-                           + ti.cast(w * along[a], f32) * flds[a][self.face_fold(a, J + ea, own)])
+                Jl = J
+                Ju = J + ea
+                if ti.static(fold):
+                    Jl = self._fold_face(a, Jl, own)
+                    Ju = self._fold_face(a, Ju, own)
+                val[a] += (ti.cast(w * (1.0 - along[a]), f32) * flds[a][Jl]
+                           + ti.cast(w * along[a], f32) * flds[a][Ju])
         return val

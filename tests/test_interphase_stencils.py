@@ -1,8 +1,11 @@
 """The interpolation stencils' fast path: in a deep cell (``GridGeometry.deep``: the cell and
 its 26 neighbours are gas, none across a periodic face) the trilinear stencils index their
 corners unchecked. That must find the same corners as the checked fold: the interpolations
-at any point read the same values whether the fast path is taken or not (bit for bit), and
-only cells whose whole neighbourhood is gas are deep; and ``interp_face_vector``, which reads
+at any point read the same values whether the fast path is taken or not (bit for bit where
+the depth is tested at each corner; to a few ulps where the stencil's loop is compiled twice,
+with and without the folds, and each copy contracts its multiply-adds in its own way: a wrong
+corner would be off by the field's size), and only cells whose whole neighbourhood is gas are
+deep; and ``interp_face_vector``, which reads
 the three face stencils as four pairs of faces each, reads what ``interp_face_field`` reads,
 to the rounding of its f32 sums."""
 import dataclasses
@@ -87,8 +90,14 @@ def test_deep_cells_interpolate_as_the_folded_stencil(periodic):
     _probe(ip, g.eps_g, g.u[0], g.u[1], g.u[2], xs, folded)
     in_deep = deep[tuple(pick.T)]
     assert in_deep.sum() > 500 and (~in_deep).sum() > 500
-    np.testing.assert_array_equal(fast, folded)
+    scale = max(np.abs(g.u[a].to_numpy()).max() for a in range(3))
+    # interp_face_field tests the depth at each corner: the same code either way
+    np.testing.assert_array_equal(fast[:, 1:4], folded[:, 1:4])
+    # interp_cell (f64) and interp_face_vector (f32 sums) run a loop of their own in a deep
+    # cell: the same corners, to the rounding of each loop's own code
+    eg_scale = np.abs(g.eps_g.to_numpy()).max()
+    np.testing.assert_allclose(fast[:, 0], folded[:, 0], rtol=0.0, atol=4 * 2.0 ** -52 * eg_scale)
+    np.testing.assert_allclose(fast[:, 4:], folded[:, 4:], rtol=0.0, atol=8 * 2.0 ** -23 * scale)
     # the vector sums in f32 (the packing velocity's type), its weights rounded in another
     # grouping: each of the eight terms and the sum within a few f32 ulps of the loop's
-    scale = max(np.abs(g.u[a].to_numpy()).max() for a in range(3))
     np.testing.assert_allclose(fast[:, 4:], fast[:, 1:4], rtol=0.0, atol=8 * 2.0 ** -23 * scale)
