@@ -80,7 +80,10 @@ class CokeCombustion(Effect):
         self.hydrogen = self.pc.register_scalar("hydrogen", 0.0)
         shape = self.gas.shape
         self._demand = ti.field(f64, shape=shape)        # kg O2 / (s atm) the cell's parcels would take
-        self._p_o2 = ti.field(f64, shape=shape)          # implicit O2 partial pressure (atm)
+        # the implicit O2 partial pressure (atm), written cell by cell over the demand it is
+        # made of (``_implicit_oxygen``; the burn reads it, nothing reads the demand after):
+        # 8 B a cell, which the FCC regenerator at 10 cm needs to stay below 1 kB a cell
+        self._p_o2 = self._demand
         self._src = ti.field(f64, shape=(5, *shape))     # O2 taken, CO, CO2, H2O given (kg), gas enthalpy (J)
         # CO oxidised in the gas and the round-off clipped from its species (kg): 0-d fields,
         # summed per thread in the cell loop (an element of a wider field takes an atomic add
