@@ -504,30 +504,18 @@ class Interphase(Interpolation):
         self._clear_predicted()
         self.scatter_passes(self._deposit_volume, self.pc.n)
 
-    @ti.kernel
     def clear_corrected_fraction(self):
-        ti.loop_config(serialize=self.g.serial)
-        for I in ti.grouped(ti.ndrange(*self.eps_s.shape)):
-            self.corrected_fraction[I] = 0.0
+        self.corrected_fraction.fill(0.0)
 
-    @ti.kernel
     def take_corrected_fraction(self):
         """``eps_s`` becomes the fraction the packing correction deposited as it left the
         parcels (``corrected_fraction``): the same as ``deposit_fraction`` after it, but for
         the order of the adds (rounding)."""
-        ti.loop_config(serialize=self.g.serial)
-        for I in ti.grouped(ti.ndrange(*self.eps_s.shape)):
-            self.eps_s[I] = self.corrected_fraction[I]
+        self.eps_s.copy_from(self.corrected_fraction)
 
     @ti.func
     def _deposit_fraction_one(self, p, _slot, plain: ti.template(), _arg):
         self._add_volume_at(self.parcel_volume(p), self.pc.x[p], plain)
-
-    @ti.kernel
-    def _clear_fraction(self):
-        ti.loop_config(serialize=self.g.serial)
-        for I in ti.grouped(ti.ndrange(*self.eps_s.shape)):
-            self.eps_s[I] = 0.0
 
     @ti.kernel
     def _deposit_fraction(self, n: ti.i32, colour: ti.i32):
@@ -537,5 +525,5 @@ class Interphase(Interpolation):
         """``eps_s`` alone of ``deposit_volume`` (the same adds in the same order), the
         predicted state's per-cell moments left as they were: for the close-pack projection
         and the diagnostics, which read no moment."""
-        self._clear_fraction()
+        self.eps_s.fill(0.0)
         self.scatter_passes(self._deposit_fraction, self.pc.n)
